@@ -1,0 +1,16 @@
+# Parameters of the planner node: ros2 run swingfree_ros planner_node --ros-args --params-file params/planner.yaml
+swingfree_planner:
+  ros__parameters:
+    psi_file: ''              # '' = the installed params/psi_3d.yaml
+    psi_trial: mean
+    cable_length: 0.62        # m
+    action_step: 0.05         # m/s^2, grid -3..3 per axis
+    rate_hz: 50.0
+    max_duration: 15.0        # s
+    arrival_radius: 0.05      # m, used when a request's tolerance is 0
+    geofence_min: [-2.0, -2.0, 0.0]
+    geofence_max: [2.0, 2.0, 2.5]
+    frame_id: world
+    mocap_timeout: 0.1        # s
+    velocity_window: 0.05     # s
+    log_dir: ''               # one MCAP per flight here; '' = no logging

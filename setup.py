@@ -1,0 +1,35 @@
+"""One ament_python package, swingfree_ros, installing swingfree_core and swingfree_ros."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'swingfree_ros'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=['swingfree_core', 'swingfree_core.*', 'swingfree_ros',
+                                    'swingfree_ros.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/params', glob('params/*.yaml')),
+        (f'share/{PACKAGE}/launch', glob('launch/*.py')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'tqdm', 'matplotlib'],
+    zip_safe=True,
+    maintainer='swingfree maintainers',
+    maintainer_email='maintainers@swingfree.invalid',
+    description='Swing-free trajectories for UAVs with a suspended load (learned planner).',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    entry_points={
+        'console_scripts': [
+            'swingfree = swingfree_core.cli:main',
+            'planner_node = swingfree_ros.planner_node:main',
+            'sim_vehicle = swingfree_ros.sim_vehicle:main',
+            'mission = swingfree_ros.mission:main',
+        ],
+    },
+)

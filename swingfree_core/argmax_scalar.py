@@ -1,0 +1,141 @@
+"""The exact grid argmax of :mod:`swingfree_core.argmax` for one state, in plain floats.
+
+Planning one trajectory is sequential: each step needs the previous one. For a single state,
+numpy's per-call overhead (microseconds per array operation) dominates the tiny 3x3 algebra, so
+this module runs the same algorithm with Python floats, about ten times faster. It must pick
+the same action as the vectorized version and the brute force; the tests check both.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ['quadratic_from_affine', 'exact_grid_argmax_one']
+
+_RADIUS_SLACK = 1e-9
+
+
+def quadratic_from_affine(c, B, weights, lower, step):
+    """``Qu`` (3x3 lists) and ``u*`` (3,) in grid-index units for ``V(c + B a)``.
+
+    ``c``: 10 floats, ``B``: 10 rows of 3 floats, ``weights``: the 10 component weights of psi,
+    ``lower``: the grid's minimum (3,), ``step``: its spacing. Maximizing ``V`` is minimizing
+    ``(u - u*)^T Qu (u - u*)`` over integer grid indices ``u``.
+    """
+    H = [[0.0] * 3 for _ in range(3)]
+    g = [0.0, 0.0, 0.0]
+    for j in range(10):
+        w, row, cj = weights[j], B[j], c[j]
+        if w == 0.0:
+            continue
+        for i in range(3):
+            wi = w * row[i]
+            if wi == 0.0:
+                continue
+            g[i] += wi * cj
+            for k in range(3):
+                H[i][k] += wi * row[k]
+    s2 = step * step
+    Q = [[-H[i][k] for k in range(3)] for i in range(3)]
+    a_star = _solve3(Q, g)
+    Qu = [[Q[i][k] * s2 for k in range(3)] for i in range(3)]
+    u = [(a_star[i] - lower[i]) / step for i in range(3)]
+    return Qu, u
+
+
+def _solve3(A, b):
+    """Solve the 3x3 system ``A x = b`` by Cramer's rule (A symmetric positive definite)."""
+    (a, b1, c1), (d, e, f), (g, h, i) = A
+    det = a * (e * i - f * h) - b1 * (d * i - f * g) + c1 * (d * h - e * g)
+    x0 = (b[0] * (e * i - f * h) - b1 * (b[1] * i - f * b[2]) + c1 * (b[1] * h - e * b[2]))
+    x1 = (a * (b[1] * i - f * b[2]) - b[0] * (d * i - f * g) + c1 * (d * b[2] - b[1] * g))
+    x2 = (a * (e * b[2] - b[1] * h) - b1 * (d * b[2] - b[1] * g) + b[0] * (d * h - e * g))
+    return [x0 / det, x1 / det, x2 / det]
+
+
+def _q(Q, dx, dy, dz):
+    return (Q[0][0] * dx * dx + Q[1][1] * dy * dy + Q[2][2] * dz * dz
+            + 2.0 * (Q[0][1] * dx * dy + Q[0][2] * dx * dz + Q[1][2] * dy * dz))
+
+
+def _clamp(x, lo, hi):
+    return lo if x < lo else hi if x > hi else x
+
+
+def _condition_on_fixed_axis(Qu, u, value, axis):
+    """Fold an axis pinned at ``value`` into the other two (see ``argmax``)."""
+    i, j = [k for k in range(3) if k != axis]
+    d = value - u[axis]
+    qii, qij, qjj = Qu[i][i], Qu[i][j], Qu[j][j]
+    det = qii * qjj - qij * qij
+    bi, bj = Qu[i][axis] * d, Qu[j][axis] * d
+    u = list(u)
+    u[i] -= (qjj * bi - qij * bj) / det
+    u[j] -= (qii * bj - qij * bi) / det
+    u[axis] = value
+    Qu = [list(row) for row in Qu]
+    Qu[i][axis] = Qu[axis][i] = Qu[j][axis] = Qu[axis][j] = 0.0
+    return Qu, u
+
+
+def exact_grid_argmax_one(Qu, u, counts):
+    """Grid indices (ix, iy, iz) minimizing ``q`` for one state; see ``argmax`` for the proof."""
+    lo = [0.0, 0.0, 0.0]
+    hi = [float(n - 1) for n in counts]
+    offset = [Qu[j][0] * u[0] + Qu[j][1] * u[1] + Qu[j][2] * u[2] for j in range(3)]
+    for _ in range(3):
+        for j in range(3):
+            row = Qu[j]
+            g_min = g_max = -offset[j]
+            for k in range(3):
+                a, b = row[k] * lo[k], row[k] * hi[k]
+                g_min += a if a < b else b
+                g_max += b if a < b else a
+            half = 0.5 * row[j]
+            if g_min > half:
+                hi[j] = lo[j]
+            elif g_max < -half:
+                lo[j] = hi[j]
+    for axis in (2, 1):
+        if lo[axis] == hi[axis]:
+            Qu, u = _condition_on_fixed_axis(Qu, u, lo[axis], axis)
+    ux, uy, uz = u
+    q20, q21, q22 = Qu[2][0], Qu[2][1], Qu[2][2]
+    zlo, zhi = lo[2], hi[2]
+
+    def best_z(dx, dy):
+        return _clamp(round(uz - (q20 * dx + q21 * dy) / q22), zlo, zhi)
+
+    x0 = _clamp(round(ux), lo[0], hi[0])
+    y0 = _clamp(round(uy), lo[1], hi[1])
+    z0 = best_z(x0 - ux, y0 - uy)
+    r2 = _q(Qu, x0 - ux, y0 - uy, z0 - uz) * (1.0 + _RADIUS_SLACK) + 1e-12
+
+    s11, s12, s22 = Qu[1][1], Qu[1][2], Qu[2][2]
+    det_s = s11 * s22 - s12 * s12
+    det = Qu[0][0] * det_s - Qu[0][1] * (Qu[1][0] * s22 - s12 * Qu[2][0]) \
+        + Qu[0][2] * (Qu[1][0] * Qu[2][1] - s11 * Qu[2][0])
+    qinv_xx = det_s / det
+    sinv_yy = s22 / det_s
+    # Centre of the y-extent of the slice at offset dx: -dx * (S^-1 b)_y, b = Qu[1:, 0].
+    slope_y = (s22 * Qu[1][0] - s12 * Qu[2][0]) / det_s
+    half_x = math.sqrt(r2 * qinv_xx)
+    x_start = int(max(math.ceil(ux - half_x), lo[0]))
+    x_stop = int(min(math.floor(ux + half_x), hi[0]))
+    best = (math.inf, x0, y0, z0)
+    for x in range(x_start, x_stop + 1):
+        dx = x - ux
+        rho = r2 - dx * dx / qinv_xx
+        if rho < 0.0:
+            rho = 0.0
+        half_y = math.sqrt(rho * sinv_yy)
+        cy = uy - dx * slope_y
+        y_start = int(max(math.ceil(cy - half_y), lo[1]))
+        y_stop = int(min(math.floor(cy + half_y), hi[1]))
+        for y in range(y_start, y_stop + 1):
+            dy = y - uy
+            z = best_z(dx, dy)
+            q = _q(Qu, dx, dy, z - uz)
+            if q < best[0]:
+                best = (q, x, y, z)
+    return int(best[1]), int(best[2]), int(best[3])

@@ -1,0 +1,177 @@
+"""``swingfree``: learn, plan and measure from the command line.
+
+Every sub-command prints a human summary, or JSON with ``--json``. Errors in the user's input
+(a bad psi file, a bad config) print one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .actions import ActionGrid
+from .metrics import ArrivalRule, trajectory_metrics
+from .model import LoadParams, make_model, make_state
+from .planning import GreedyPlanner, rollout
+from .trajectory_io import write_trajectory_csv
+from .value import PsiFileError, load_psi_file
+
+__all__ = ['main']
+
+
+def _trial(text: str) -> int | str:
+    if text == 'mean':
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'mean' or a trial number, got {text!r}") \
+            from None
+
+
+def _add_train(sub) -> None:
+    p = sub.add_parser('train', help='learn psi by approximate value iteration')
+    p.add_argument('--config', required=True, type=Path, help='training config (YAML)')
+    p.add_argument('--trials', type=int, help='number of trials (default: the config)')
+    p.add_argument('--iterations', type=int, help='iterations per trial (default: the config)')
+    p.add_argument('--workers', type=int, default=None, help='parallel processes (default: cores)')
+    p.add_argument('--seed', type=int, default=0, help='trial k uses seed + k')
+    p.add_argument('--out', required=True, type=Path, help='psi file to write (YAML)')
+    p.add_argument('--history', type=Path, help='also write the psi history (.npz)')
+    p.add_argument('--json', action='store_true', help='print the result as JSON')
+
+
+def _add_plan(sub) -> None:
+    p = sub.add_parser('plan', help='generate a greedy trajectory to the goal')
+    p.add_argument('--psi', required=True, type=Path, help='psi file (YAML)')
+    p.add_argument('--trial', type=_trial, default='mean', help="trial index or 'mean'")
+    p.add_argument('--start', required=True, nargs=3, type=float, metavar=('X', 'Y', 'Z'),
+                   help='start position [m], world frame')
+    p.add_argument('--goal', nargs=3, type=float, default=(0.0, 0.0, 0.0),
+                   metavar=('X', 'Y', 'Z'), help='goal position [m], world frame')
+    p.add_argument('--velocity', nargs=3, type=float, default=(0.0, 0.0, 0.0),
+                   metavar=('VX', 'VY', 'VZ'), help='start velocity [m/s]')
+    p.add_argument('--swing', nargs=2, type=float, default=(0.0, 0.0),
+                   metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
+    p.add_argument('--simulator', choices=('paper', 'noisy', 'pendulum'), default='paper')
+    p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
+    p.add_argument('--action-step', type=float, default=0.05, help='action grid step [m/s^2]')
+    p.add_argument('--max-duration', type=float, default=15.0, help='[s]')
+    p.add_argument('--cable-length', type=float, default=0.62, help='[m]')
+    p.add_argument('--brute-force', action='store_true',
+                   help='enumerate every action (slow reference)')
+    p.add_argument('--out', type=Path, help='write the trajectory as CSV')
+    p.add_argument('--plot', type=Path, help='write a PNG of the trajectory')
+    p.add_argument('--json', action='store_true', help='print the summary as JSON')
+
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser('bench', help='measure planning and learning speed')
+    p.add_argument('--brute-steps', type=int, default=None,
+                   help='brute-force only the first N steps of the trajectory (default: all)')
+    p.add_argument('--training-iterations', type=int, default=1000)
+    p.add_argument('--json', action='store_true')
+
+
+def _cmd_train(args) -> int:
+    from tqdm import tqdm
+
+    from .learning import TrainingConfig, train, with_overrides
+    from .training_io import save_training
+
+    try:
+        config = TrainingConfig.from_yaml(args.config)
+    except (OSError, KeyError, TypeError, ValueError) as exc:
+        raise PsiFileError(f'{args.config}: bad training config: {exc}') from None
+    if args.iterations:
+        config = with_overrides(config, iterations=args.iterations)
+    trials = args.trials or config.trials
+    with tqdm(total=trials, desc=f'AVI {config.name}', unit='trial',
+              disable=args.json or None) as bar:
+        results = train(config, seed=args.seed, trials=trials, workers=args.workers,
+                        on_trial_done=lambda r: (bar.update(1),
+                                                 bar.set_postfix(psi=np.round(r.psi, 0))))
+    summary = save_training(args.out, config, results, args)
+    if args.history:
+        np.savez_compressed(args.history, history=np.stack([r.history for r in results]),
+                            seeds=np.array([r.seed for r in results]))
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"wrote {args.out}: {summary['trials']} trials, mean psi {summary['mean']}")
+        print(f"all psi_i < 0 in {summary['trials_all_negative']} of {summary['trials']} trials")
+    return 0 if summary['trials_all_negative'] == summary['trials'] else 1
+
+
+def _cmd_plan(args) -> int:
+    value = load_psi_file(args.psi, args.trial)
+    load = LoadParams(cable_length=args.cable_length)
+    grid = ActionGrid(step=args.action_step)
+    simulator = make_model(args.simulator, load, seed=args.seed)
+    planner = GreedyPlanner(value, grid, make_model('paper', load),
+                            method='brute' if args.brute_force else 'exact')
+    start = make_state(np.subtract(args.start, args.goal), args.velocity,
+                       np.radians(args.swing))
+    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    result = rollout(planner, simulator, start[None], args.max_duration, arrival)
+    states, actions = result.trajectory(0)
+    summary = trajectory_metrics(states, result.reached[0], result.tau).as_dict()
+    if args.out:
+        write_trajectory_csv(args.out, states, actions, result.tau, np.asarray(args.goal))
+        summary['csv'] = str(args.out)
+    if args.plot:
+        from .plots import plot_trajectory
+        plot_trajectory(args.plot, states, actions, result.tau,
+                        title=f'greedy plan from {tuple(args.start)} ({args.simulator})')
+        summary['plot'] = str(args.plot)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        for key, val in summary.items():
+            print(f'{key:>18}: {val:.3f}' if isinstance(val, float) else f'{key:>18}: {val}')
+    return 0 if summary['reached'] else 1
+
+
+def _cmd_bench(args) -> int:
+    from .bench import run_benchmarks
+    report = run_benchmarks(brute_steps=args.brute_steps,
+                            training_iterations=args.training_iterations)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        for section, values in report.items():
+            print(f'[{section}]')
+            for key, val in values.items():
+                print(f'  {key}: {val}')
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='swingfree', description=__doc__.splitlines()[0])
+    parser.add_argument('--version', action='version', version=f'swingfree {__version__}')
+    sub = parser.add_subparsers(dest='command', required=True)
+    _add_train(sub)
+    _add_plan(sub)
+    _add_bench(sub)
+    return parser
+
+
+COMMANDS = {'train': _cmd_train, 'plan': _cmd_plan, 'bench': _cmd_bench}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except (PsiFileError, ValueError) as exc:
+        print(f'swingfree {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,189 @@
+"""Approximate value iteration (AVI) of the paper, Section III-A.
+
+Iteration ``k`` draws ``n_k`` states uniformly from the sampling box, computes the targets
+``y_i = R(s_i) + gamma * max_{a in A} psi_k . F(P(s_i, a))`` and fits ``psi_{k+1}`` to them by
+least squares on ``F(s_i)``. The maximization uses the exact grid argmax of
+:mod:`swingfree_core.argmax` (the same action the full enumeration picks, at a fraction of the
+cost). Deviations from the paper and the reasons are in ``docs/method.md``:
+
+* the fit is constrained to ``psi <= 0`` (Proposition A.1 demands it of the result);
+* a trial's psi is the mean of the iterates over the last ``tail_fraction`` of iterations.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.optimize import nnls
+
+from .actions import ActionGrid
+from .argmax import brute_force_argmax, exact_grid_argmax
+from .model import LoadParams, PaperModel
+from .value import Reward, ValueFunction, features
+
+__all__ = ['TrainingConfig', 'TrialResult', 'run_trial', 'train', 'fit_psi']
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """One learning configuration, the paper's Table I (``params/train_*.yaml``).
+
+    Attributes
+    ----------
+    name : label written into the psi file
+    gamma : discount per 20 ms step
+    actions : action grid used for the max over actions
+    box_min, box_max : sampling box, 10 components (m, m/s, rad, rad/s)
+    iterations : AVI iterations per trial
+    trials : independent learnings
+    samples_initial : samples in the first iteration
+    samples_growth : extra samples per iteration (0: constant)
+    fit : ``nonpositive`` (least squares with psi <= 0) or ``unconstrained``
+    tail_fraction : the trial's psi is the mean of the last fraction of iterates
+    reward : reward constants
+    load : cable and gravity of the planning model
+    """
+
+    name: str = '3d'
+    gamma: float = 0.9
+    actions: ActionGrid = ActionGrid(step=0.5)
+    box_min: tuple = (-1, -1, -1, -3, -3, -3, -0.1745, -0.1745, -10, -10)
+    box_max: tuple = (1, 1, 1, 3, 3, 3, 0.1745, 0.1745, 10, 10)
+    iterations: int = 1000
+    trials: int = 100
+    samples_initial: int = 200
+    samples_growth: float = 1.8
+    fit: str = 'nonpositive'
+    tail_fraction: float = 0.5
+    reward: Reward = field(default_factory=Reward)
+    load: LoadParams = field(default_factory=LoadParams)
+
+    def samples_at(self, k: int) -> int:
+        """Number of samples drawn in iteration ``k`` (0-based)."""
+        return int(round(self.samples_initial + self.samples_growth * k))
+
+    @classmethod
+    def from_yaml(cls, path: str | Path) -> 'TrainingConfig':
+        doc = yaml.safe_load(Path(path).read_text())
+        box = doc['sampling_box']
+        deg = np.pi / 180.0
+
+        def box_vector(side: dict) -> tuple:
+            unit = {'deg': deg, 'rad': 1.0}
+            return tuple(
+                list(map(float, side['position'])) + list(map(float, side['velocity']))
+                + [float(x) * unit[box['swing_unit']] for x in side['swing']]
+                + [float(x) * unit[box['swing_rate_unit']] for x in side['swing_rate']])
+
+        samples = doc['samples']
+        return cls(
+            name=str(doc['name']), gamma=float(doc['gamma']),
+            actions=ActionGrid.from_dict(doc['actions']),
+            box_min=box_vector(box['min']), box_max=box_vector(box['max']),
+            iterations=int(doc['iterations']), trials=int(doc['trials']),
+            samples_initial=int(samples['initial']), samples_growth=float(samples['growth']),
+            fit=str(doc.get('fit', 'nonpositive')),
+            tail_fraction=float(doc.get('tail_fraction', 0.5)),
+            reward=_reward_from_dict(doc.get('reward', {})),
+            load=LoadParams(**doc.get('load', {})))
+
+
+def _reward_from_dict(spec: dict) -> Reward:
+    spec = dict(spec)
+    if 'weights' in spec:
+        spec['weights'] = tuple(float(w) for w in spec['weights'])
+    return Reward(**spec)
+
+
+@dataclass
+class TrialResult:
+    """Outcome of one trial: ``psi`` (4,) and the iterate history (iterations + 1, 4)."""
+
+    psi: np.ndarray
+    history: np.ndarray
+    seed: int
+
+
+def fit_psi(F: np.ndarray, y: np.ndarray, fit: str) -> np.ndarray:
+    """Least-squares psi (4,) of targets ``y`` (n,) on features ``F`` (n, 4)."""
+    # Columns are scaled to unit norm so the solver sees a well-conditioned problem
+    # (|eta|^2 is ~1e-2 while |eta_dot|^2 reaches 1e2).
+    scale = np.linalg.norm(F, axis=0)
+    scale[scale == 0] = 1.0
+    A = F / scale
+    if fit == 'unconstrained':
+        x = np.linalg.lstsq(A, y, rcond=None)[0]
+    elif fit == 'nonpositive':
+        x = -nnls(-A, y)[0]
+    else:
+        raise ValueError(f"fit must be 'nonpositive' or 'unconstrained', got {fit!r}")
+    return x / scale
+
+
+def _max_next_value(psi: np.ndarray, config: TrainingConfig, model, states: np.ndarray):
+    """``max_a psi . F(P(s, a))`` for each state, over the configuration's action grid."""
+    if not np.any(psi):
+        return np.zeros(len(states))
+    value = ValueFunction.unchecked(psi)
+    if psi[0] < 0 or psi[1] < 0:
+        idx = exact_grid_argmax(value, config.actions, model, states)
+    else:
+        # Without a position or velocity term the quadratic is not strictly concave.
+        idx = brute_force_argmax(value, config.actions, model, states)
+    return value(model.step(states, config.actions.values(idx)))
+
+
+def run_trial(config: TrainingConfig, seed: int, progress=None) -> TrialResult:
+    """One independent learning from ``psi_0 = 0``; deterministic given ``seed``."""
+    rng = np.random.default_rng(seed)
+    model = PaperModel(config.load)
+    lo, hi = np.asarray(config.box_min, float), np.asarray(config.box_max, float)
+    psi = np.zeros(4)
+    history = [psi.copy()]
+    for k in range(config.iterations):
+        states = rng.uniform(lo, hi, size=(config.samples_at(k), 10))
+        y = config.reward(states) + config.gamma * _max_next_value(psi, config, model, states)
+        psi = fit_psi(features(states), y, config.fit)
+        history.append(psi.copy())
+        if progress is not None:
+            progress(1)
+    history = np.array(history)
+    tail = max(1, int(round(config.tail_fraction * config.iterations)))
+    return TrialResult(psi=history[-tail:].mean(axis=0), history=history, seed=seed)
+
+
+def _trial_worker(args):
+    config, seed = args
+    return run_trial(config, seed)
+
+
+def train(config: TrainingConfig, seed: int = 0, trials: int | None = None,
+          workers: int | None = None, on_trial_done=None) -> list[TrialResult]:
+    """Run ``trials`` independent trials in ``workers`` processes; trial ``k`` uses seed
+    ``seed + k``. ``on_trial_done(result)`` is called as each one finishes (in order)."""
+    trials = config.trials if trials is None else int(trials)
+    workers = workers or os.cpu_count() or 1
+    jobs = [(config, seed + k) for k in range(trials)]
+    results = []
+    if workers == 1:
+        for job in jobs:
+            results.append(_trial_worker(job))
+            if on_trial_done:
+                on_trial_done(results[-1])
+        return results
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        for result in pool.map(_trial_worker, jobs):
+            results.append(result)
+            if on_trial_done:
+                on_trial_done(result)
+    return results
+
+
+def with_overrides(config: TrainingConfig, **changes) -> TrainingConfig:
+    """A copy of ``config`` with some fields replaced (for experiments and tests)."""
+    return replace(config, **changes)

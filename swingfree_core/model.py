@@ -1,0 +1,263 @@
+"""Simulators of a rotorcraft carrying a cable-suspended load.
+
+State layout (10 components, last axis), relative to the goal, ENU world frame (z up):
+
+====== ========= ===========================================
+index  name      meaning
+====== ========= ===========================================
+0:3    p         vehicle position [m]
+3:6    v         vehicle velocity [m/s]
+6:8    eta       load angles (phi, theta) [rad]
+8:10   eta_dot   load angle rates [rad/s]
+====== ========= ===========================================
+
+``phi`` displaces the load towards +y and ``theta`` towards +x: the load sits at
+``L * (cos(phi) sin(theta), sin(phi), -cos(phi) cos(theta))`` relative to the vehicle.
+
+The action is the vehicle's linear acceleration [m/s^2] in the world frame, held constant over
+one step of ``tau`` seconds. Every model has ``step(states, actions)``, vectorized over any
+leading axes that broadcast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    'P', 'V', 'ETA', 'ETA_DOT', 'STATE_DIM', 'TAU', 'LoadParams', 'PaperModel', 'PendulumModel',
+    'NoisyModel', 'make_state', 'load_offset', 'swing_angles_from_positions', 'make_model',
+]
+
+P = slice(0, 3)
+V = slice(3, 6)
+ETA = slice(6, 8)
+ETA_DOT = slice(8, 10)
+STATE_DIM = 10
+TAU = 0.02
+
+
+@dataclass(frozen=True)
+class LoadParams:
+    """Cable and environment.
+
+    Attributes
+    ----------
+    cable_length : float
+        Distance from the vehicle's attachment point to the load's centre [m].
+    gravity : float
+        Gravitational acceleration [m/s^2].
+    """
+
+    cable_length: float = 0.62
+    gravity: float = 9.81
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.cable_length) and self.cable_length > 0):
+            raise ValueError(f'cable_length must be a positive number, got {self.cable_length}')
+        if not (np.isfinite(self.gravity) and self.gravity > 0):
+            raise ValueError(f'gravity must be a positive number, got {self.gravity}')
+
+
+def make_state(position=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), swing=(0.0, 0.0),
+               swing_rate=(0.0, 0.0)) -> np.ndarray:
+    """Build one state vector, shape (10,), from its parts (SI units, radians)."""
+    return np.concatenate([np.asarray(position, float), np.asarray(velocity, float),
+                           np.asarray(swing, float), np.asarray(swing_rate, float)])
+
+
+def load_offset(eta: np.ndarray, cable_length: float) -> np.ndarray:
+    """Load position relative to the vehicle [m], shape (..., 3), for angles (..., 2) [rad]."""
+    phi, theta = eta[..., 0], eta[..., 1]
+    return cable_length * np.stack(
+        [np.cos(phi) * np.sin(theta), np.sin(phi), -np.cos(phi) * np.cos(theta)], axis=-1)
+
+
+def swing_angles_from_positions(vehicle: np.ndarray, load: np.ndarray) -> np.ndarray:
+    """Load angles (phi, theta) [rad], shape (..., 2), from world positions (..., 3) [m].
+
+    Inverse of :func:`load_offset`; the cable length is taken from the distance itself, so
+    mocap markers that are not exactly ``L`` apart still give the right angles.
+    """
+    d = np.asarray(load, float) - np.asarray(vehicle, float)
+    length = np.linalg.norm(d, axis=-1)
+    phi = np.arcsin(np.clip(d[..., 1] / np.where(length > 0, length, 1.0), -1.0, 1.0))
+    theta = np.arctan2(d[..., 0], -d[..., 2])
+    return np.stack([phi, theta], axis=-1)
+
+
+def _integrate_vehicle(states: np.ndarray, actions: np.ndarray, tau: float):
+    """Exact position and velocity update for an acceleration held over ``tau`` (eq. 2)."""
+    p, v = states[..., P], states[..., V]
+    return p + tau * v + 0.5 * tau * tau * actions, v + tau * actions
+
+
+class PaperModel:
+    """The paper's simplified model, its eqs. (2)-(3), integrated as written.
+
+    The swing dynamics use the matrix reconstructed from the paper::
+
+        eta_ddot = (1/L) [[ sin(th)sin(ph), -cos(ph), cos(th)sin(ph)],
+                          [-cos(th)cos(ph),  0,       cos(ph)sin(th)]] @ (a - (0, 0, g))
+
+    which at small angles is the linear pendulum ``phi'' = (-a_y - g phi)/L`` and
+    ``theta'' = (-a_x - g theta)/L``. The next state is affine in the action, which the
+    exact planner relies on (``is_affine``).
+    """
+
+    is_affine = True
+    name = 'paper'
+
+    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU) -> None:
+        self.load = load
+        self.tau = tau
+
+    def swing_acceleration(self, eta: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Load angle accelerations [rad/s^2], shape (..., 2)."""
+        phi, theta = eta[..., 0], eta[..., 1]
+        sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+        ax, ay, az = actions[..., 0], actions[..., 1], actions[..., 2] - self.load.gravity
+        phi_dd = st * sp * ax - cp * ay + ct * sp * az
+        theta_dd = -ct * cp * ax + cp * st * az
+        return np.stack([phi_dd, theta_dd], axis=-1) / self.load.cable_length
+
+    def affine_one(self, state) -> tuple[list[float], list[list[float]]]:
+        """``c`` (10 floats) and ``B`` (10 rows of 3) with ``step(state, a) == c + B a``.
+
+        Plain floats for one state: the single-trajectory planner calls this every 20 ms step,
+        where numpy's per-call overhead would dominate. Tested against :meth:`step`.
+        """
+        x, y, z, vx, vy, vz, phi, theta, phi_d, theta_d = (float(s) for s in state)
+        tau, length, g = self.tau, self.load.cable_length, self.load.gravity
+        sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+        m_phi = (st * sp / length, -cp / length, ct * sp / length)
+        m_theta = (-ct * cp / length, 0.0, cp * st / length)
+        acc_phi, acc_theta = -g * m_phi[2], -g * m_theta[2]
+        h = 0.5 * tau * tau
+        c = [x + tau * vx, y + tau * vy, z + tau * vz, vx, vy, vz,
+             phi + tau * phi_d + h * acc_phi, theta + tau * theta_d + h * acc_theta,
+             phi_d + tau * acc_phi, theta_d + tau * acc_theta]
+        B = [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h],
+             [tau, 0.0, 0.0], [0.0, tau, 0.0], [0.0, 0.0, tau],
+             [h * m for m in m_phi], [h * m for m in m_theta],
+             [tau * m for m in m_phi], [tau * m for m in m_theta]]
+        return c, B
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Next states, shape broadcast(states[..., :], actions[..., :]) with last axis 10."""
+        states = np.asarray(states, float)
+        actions = np.asarray(actions, float)
+        tau = self.tau
+        p, v = _integrate_vehicle(states, actions, tau)
+        eta, eta_dot = states[..., ETA], states[..., ETA_DOT]
+        acc = self.swing_acceleration(eta, actions)
+        eta_next = eta + tau * eta_dot + 0.5 * tau * tau * acc
+        eta_dot_next = eta_dot + tau * acc
+        shape = np.broadcast_shapes(p.shape, eta_next.shape[:-1] + (3,))[:-1]
+        out = np.empty(shape + (STATE_DIM,))
+        out[..., P], out[..., V] = p, v
+        out[..., ETA], out[..., ETA_DOT] = eta_next, eta_dot_next
+        return out
+
+
+class PendulumModel:
+    """Rigid-cable spherical pendulum on an accelerating pivot, from its Lagrangian.
+
+    Per unit load mass, with ``r(eta)`` the load offset of :func:`load_offset`, the Lagrangian
+    in the pivot's frame is ``L^2/2 (phi'^2 + cos(phi)^2 theta'^2) + r . (g_vec - a)``, which
+    gives the velocity-coupling (centripetal and Coriolis) terms::
+
+        phi''   = -sin(phi)cos(phi) theta'^2
+                  + (sin(phi)sin(theta) a_x - cos(phi) a_y - sin(phi)cos(theta)(a_z + g)) / L
+        theta'' = 2 tan(phi) phi' theta'
+                  - (cos(theta) a_x + sin(theta)(a_z + g)) / (L cos(phi))
+
+    The vehicle's own motion is the exact double integrator; the angles are integrated with
+    classical RK4 over ``substeps`` sub-intervals of each step (zero-order hold on ``a``).
+    """
+
+    is_affine = False
+    name = 'pendulum'
+
+    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU,
+                 substeps: int = 4) -> None:
+        self.load = load
+        self.tau = tau
+        self.substeps = int(substeps)
+
+    def _angle_derivative(self, y: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        phi, theta, phi_d, theta_d = y[..., 0], y[..., 1], y[..., 2], y[..., 3]
+        sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+        g, length = self.load.gravity, self.load.cable_length
+        ax, ay, az = actions[..., 0], actions[..., 1], actions[..., 2] + g
+        phi_dd = -sp * cp * theta_d**2 + (sp * st * ax - cp * ay - sp * ct * az) / length
+        theta_dd = 2.0 * (sp / cp) * phi_d * theta_d - (ct * ax + st * az) / (length * cp)
+        return np.stack([phi_d, theta_d, phi_dd, theta_dd], axis=-1)
+
+    def swing_acceleration(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Load angle accelerations [rad/s^2], shape (..., 2), of full states (..., 10)."""
+        states = np.asarray(states, float)
+        return self._angle_derivative(states[..., 6:10], np.asarray(actions, float))[..., 2:]
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Next states, same contract as :meth:`PaperModel.step`."""
+        states = np.asarray(states, float)
+        actions = np.asarray(actions, float)
+        p, v = _integrate_vehicle(states, actions, self.tau)
+        y = np.broadcast_to(states[..., 6:10], p.shape[:-1] + (4,)).copy()
+        a = np.broadcast_to(actions, p.shape)
+        h = self.tau / self.substeps
+        for _ in range(self.substeps):
+            k1 = self._angle_derivative(y, a)
+            k2 = self._angle_derivative(y + 0.5 * h * k1, a)
+            k3 = self._angle_derivative(y + 0.5 * h * k2, a)
+            k4 = self._angle_derivative(y + h * k3, a)
+            y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return np.concatenate([p, v, y], axis=-1)
+
+    def energy(self, states: np.ndarray) -> np.ndarray:
+        """Load's mechanical energy per unit mass [J/kg] relative to a still pivot."""
+        states = np.asarray(states, float)
+        length, g = self.load.cable_length, self.load.gravity
+        phi, theta = states[..., 6], states[..., 7]
+        phi_d, theta_d = states[..., 8], states[..., 9]
+        kinetic = 0.5 * length**2 * (phi_d**2 + np.cos(phi) ** 2 * theta_d**2)
+        potential = -g * length * np.cos(phi) * np.cos(theta)
+        return kinetic + potential
+
+
+class NoisyModel:
+    """Wraps a model; each predicted state component gets up to ``fraction`` relative noise.
+
+    ``s' = s'_model * (1 + u)``, with ``u`` uniform in ``[-fraction, fraction]``, drawn
+    independently per component from a seeded generator (the paper's "up to 5% uniform noise
+    on the predicted state").
+    """
+
+    is_affine = False
+
+    def __init__(self, model, fraction: float = 0.05, seed: int | None = 0) -> None:
+        self.model = model
+        self.fraction = float(fraction)
+        self.rng = np.random.default_rng(seed)
+        self.load = model.load
+        self.tau = model.tau
+        self.name = f'noisy-{model.name}'
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        clean = self.model.step(states, actions)
+        return clean * (1.0 + self.rng.uniform(-self.fraction, self.fraction, clean.shape))
+
+
+def make_model(name: str, load: LoadParams = LoadParams(), seed: int | None = 0,
+               noise: float = 0.05):
+    """Build a simulator by name: ``paper``, ``noisy`` (noisy paper model) or ``pendulum``."""
+    if name == 'paper':
+        return PaperModel(load)
+    if name == 'noisy':
+        return NoisyModel(PaperModel(load), noise, seed)
+    if name == 'pendulum':
+        return PendulumModel(load)
+    raise ValueError(f"unknown simulator '{name}': choose paper, noisy or pendulum")

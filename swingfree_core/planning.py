@@ -1,0 +1,180 @@
+"""Greedy trajectory generation: ``a = argmax_{a in A} psi . F(P(s, a))`` at 50 Hz.
+
+The planner chooses each action with its *planning model* (the paper model, affine in the
+action); the *executing simulator* (paper, noisy or pendulum) then steps the true state. With
+the paper model as simulator the two coincide. A trajectory stops at arrival (see
+:class:`ArrivalRule`) or after ``max_duration``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .actions import ActionGrid
+from .argmax import brute_force_argmax, exact_grid_argmax
+from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
+from .metrics import ArrivalRule
+from .model import TAU, PaperModel
+from .value import PsiBatch, ValueFunction
+
+__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
+
+FINE_GRID = ActionGrid((-3.0, -3.0, -3.0), (3.0, 3.0, 3.0), 0.05)
+
+
+class GreedyPlanner:
+    """Chooses greedy actions for a batch of states.
+
+    Parameters
+    ----------
+    value : the learned value function (psi < 0), or a :class:`PsiBatch` with one psi per
+        trajectory of the batch
+    grid : action set, default the fine (-3:0.05:3)^3
+    model : planning model, must be affine in the action for ``method='exact'``
+    method : ``exact`` (fast exact grid argmax) or ``brute`` (full enumeration)
+    """
+
+    def __init__(self, value: ValueFunction, grid: ActionGrid = FINE_GRID, model=None,
+                 method: str = 'exact') -> None:
+        if method not in ('exact', 'brute'):
+            raise ValueError(f"method must be 'exact' or 'brute', got {method!r}")
+        self.value = value
+        self.grid = grid
+        self.model = model if model is not None else PaperModel()
+        self.method = method
+        self._weights = None if self.batched else value.component_weights.tolist()
+        self._lower = grid.lower.tolist()
+        self._counts = [int(n) for n in grid.counts]
+
+    @property
+    def batched(self) -> bool:
+        """True when the value holds one psi per trajectory (:class:`PsiBatch`)."""
+        return isinstance(self.value, PsiBatch)
+
+    def actions(self, states: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """Greedy accelerations [m/s^2], shape (N, 3), for states (N, 10).
+
+        With a :class:`PsiBatch`, ``rows`` says which psi each state uses.
+        """
+        states = np.atleast_2d(states)
+        value = self.value
+        if self.batched:
+            value = value.take(np.arange(len(states)) if rows is None else rows)
+        elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
+            return self.grid.values(np.array([self.action_index_one(states[0])]))
+        solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
+        return self.grid.values(solve(value, self.grid, self.model, states))
+
+    def action_index_one(self, state) -> tuple[int, int, int]:
+        """Grid index of the greedy action for one state, by the plain-float exact solver."""
+        c, B = self.model.affine_one(state)
+        Qu, u = quadratic_from_affine(c, B, self._weights, self._lower, self.grid.step)
+        return exact_grid_argmax_one(Qu, u, self._counts)
+
+
+@dataclass
+class Rollout:
+    """Trajectories of a batch, time-major, padded after each one's end.
+
+    Attributes
+    ----------
+    states : (T + 1, N, 10) states relative to the goal; rows after ``steps[n]`` repeat the
+        final state
+    actions : (T, N, 3) accelerations [m/s^2]; zero after the end
+    steps : (N,) number of steps each trajectory took
+    reached : (N,) whether each arrived (by the arrival rule) within the duration
+    tau : step [s]
+    """
+
+    states: np.ndarray
+    actions: np.ndarray
+    steps: np.ndarray
+    reached: np.ndarray
+    tau: float = TAU
+
+    @property
+    def arrival_time(self) -> np.ndarray:
+        """(N,) time of arrival [s]; NaN where the goal was not reached."""
+        return np.where(self.reached, self.steps * self.tau, np.nan)
+
+    def final_states(self) -> np.ndarray:
+        return self.states[self.steps, np.arange(len(self.steps))]
+
+    def trajectory(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """States (steps + 1, 10) and actions (steps, 3) of trajectory ``n``, unpadded."""
+        k = int(self.steps[n])
+        return self.states[:k + 1, n], self.actions[:k, n]
+
+
+def rollout(planner: GreedyPlanner, simulator, starts: np.ndarray, max_duration: float = 15.0,
+            arrival: ArrivalRule = ArrivalRule()) -> Rollout:
+    """Fly the greedy policy from each start (N, 10) until arrival or ``max_duration`` [s].
+
+    A trajectory that starts inside the arrival rule has zero steps.
+    """
+    starts = np.atleast_2d(np.asarray(starts, float))
+    if (len(starts) == 1 and planner.method == 'exact' and not planner.batched
+            and hasattr(planner.model, 'affine_one')):
+        return _rollout_one(planner, simulator, starts[0], max_duration, arrival)
+    n = len(starts)
+    tau = simulator.tau
+    max_steps = int(round(max_duration / tau))
+    states = np.empty((max_steps + 1, n, 10))
+    actions = np.zeros((max_steps, n, 3))
+    states[0] = starts
+    active = ~arrival.arrived(starts)
+    steps = np.zeros(n, dtype=np.int64)
+    current = starts.copy()
+    for k in range(max_steps):
+        if not active.any():
+            states[k + 1:] = current
+            break
+        idx = np.flatnonzero(active)
+        a = planner.actions(current[idx], rows=idx)
+        current[idx] = simulator.step(current[idx], a)
+        actions[k, idx] = a
+        steps[idx] += 1
+        states[k + 1] = current
+        active[idx] = ~arrival.arrived(current[idx])
+    reached = arrival.arrived(current)
+    return Rollout(states=states, actions=actions, steps=steps, reached=reached, tau=tau)
+
+
+def _rollout_one(planner: GreedyPlanner, simulator, start: np.ndarray, max_duration: float,
+                 arrival: ArrivalRule) -> Rollout:
+    """:func:`rollout` for one start, in plain floats (same actions, ~10x less overhead).
+
+    When the simulator is the planning model itself, the next state is the ``c + B a`` the
+    planner has already computed; any other simulator is stepped as usual.
+    """
+    tau = simulator.tau
+    max_steps = int(round(max_duration / tau))
+    same_model = type(simulator) is type(planner.model) and \
+        simulator.load == planner.model.load and simulator.tau == planner.model.tau
+    grid_lower, step = planner.grid.lower.tolist(), planner.grid.step
+    weights, counts = planner._weights, planner._counts
+    state = [float(x) for x in start]
+    states, actions = [state], []
+    reached = arrival.arrived_one(state)
+    while not reached and len(actions) < max_steps:
+        c, B = planner.model.affine_one(state)
+        Qu, u = quadratic_from_affine(c, B, weights, grid_lower, step)
+        idx = exact_grid_argmax_one(Qu, u, counts)
+        a = [grid_lower[i] + step * idx[i] for i in range(3)]
+        if same_model:
+            state = [c[j] + B[j][0] * a[0] + B[j][1] * a[1] + B[j][2] * a[2] for j in range(10)]
+        else:
+            state = simulator.step(np.array(state), np.array(a)).tolist()
+        states.append(state)
+        actions.append(a)
+        reached = arrival.arrived_one(state)
+    k = len(actions)
+    all_states = np.empty((max_steps + 1, 1, 10))
+    all_states[:k + 1, 0] = states
+    all_states[k + 1:, 0] = states[-1]
+    all_actions = np.zeros((max_steps, 1, 3))
+    all_actions[:k, 0] = np.reshape(actions, (k, 3))
+    return Rollout(states=all_states, actions=all_actions, steps=np.array([k]),
+                   reached=np.array([reached]), tau=tau)

@@ -1,0 +1,171 @@
+"""``mission``: fly a list of waypoints through ``plan_to_waypoint``, one after the other.
+
+The example to copy for a mission script of your own::
+
+    mission --waypoints params/mission_9.yaml [--hold 2.0] [--json]
+
+For each waypoint it calls the service, waits for ``arrived`` on ``status``, watches the load
+for ``--hold`` seconds, and prints one line: flight time, final distance (measured by mocap)
+and residual swing (the largest swing while holding).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+import yaml
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.srv import GetPlan
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import String
+
+from swingfree_core.model import swing_angles_from_positions
+
+from .conversions import pose_position
+from .planner_node import STATUS_QOS
+
+__all__ = ['MissionClient', 'load_waypoints', 'main']
+
+
+def _stamp(pose: PoseStamped) -> float:
+    return pose_position(pose)[0]
+
+
+def load_waypoints(path: str | Path) -> tuple[str, np.ndarray]:
+    """(frame id, waypoints (n, 3) [m]) of a mission file."""
+    doc = yaml.safe_load(Path(path).read_text())
+    points = np.asarray(doc['waypoints'], float)
+    if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+        raise ValueError(f'{path}: waypoints must be a list of [x, y, z]')
+    return str(doc.get('frame_id', 'world')), points
+
+
+class MissionClient(Node):
+    """Service client plus the status and mocap subscriptions a mission needs."""
+
+    def __init__(self) -> None:
+        super().__init__('swingfree_mission')
+        self.client = self.create_client(GetPlan, 'plan_to_waypoint')
+        self.statuses: list[dict] = []
+        self.vehicle = None
+        self.load = None
+        self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
+        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle,
+                                 qos_profile_sensor_data)
+        self.create_subscription(PoseStamped, 'load/pose', self._on_load,
+                                 qos_profile_sensor_data)
+
+    def _on_status(self, msg: String) -> None:
+        self.statuses.append(json.loads(msg.data))
+
+    def _on_vehicle(self, msg: PoseStamped) -> None:
+        self.vehicle = pose_position(msg)[1]
+
+    def _on_load(self, msg: PoseStamped) -> None:
+        self.load = pose_position(msg)[1]
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            rclpy.spin_once(self, timeout_sec=0.02)
+        return predicate()
+
+    def swing_deg(self) -> float:
+        if self.vehicle is None or self.load is None:
+            return float('nan')
+        return float(np.degrees(np.linalg.norm(
+            swing_angles_from_positions(self.vehicle, self.load))))
+
+    def fly_to(self, frame_id: str, waypoint: np.ndarray, hold: float,
+               timeout: float = 30.0) -> dict:
+        """Fly to one waypoint; returns its result line as a dict."""
+        request = GetPlan.Request()
+        request.goal.header.frame_id = frame_id
+        request.goal.pose.position.x, request.goal.pose.position.y, \
+            request.goal.pose.position.z = (float(v) for v in waypoint)
+        request.goal.pose.orientation.w = 1.0
+        known = max((s.get('plan_id', 0) for s in self.statuses), default=0)
+        t_call = time.monotonic()
+        future = self.client.call_async(request)
+        if not self.spin_until(future.done, 10.0):
+            return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': 'service timeout'}
+        path = future.result().plan
+        if not path.poses:
+            refusals = [s for s in self.statuses if s.get('refused')]
+            reason = refusals[-1]['reason'] if refusals else 'empty plan'
+            return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': reason}
+
+        def arrived():
+            return any(s['state'] == 'arrived' and s.get('plan_id', 0) > known
+                       for s in self.statuses)
+
+        if not self.spin_until(arrived, timeout):
+            return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': 'no arrival'}
+        flight_time = time.monotonic() - t_call
+        distance = float(np.linalg.norm(self.vehicle - waypoint))
+        swings = []
+        self.spin_until(lambda: swings.append(self.swing_deg()) and False, hold)
+        return {'waypoint': waypoint.tolist(), 'ok': True,
+                'planned_duration_s': round(_stamp(path.poses[-1]) - _stamp(path.poses[0]), 2),
+                'flight_time_s': round(flight_time, 2), 'final_distance_m': round(distance, 4),
+                'residual_swing_deg': round(float(np.nanmax(swings)), 3)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog='mission', description=__doc__.splitlines()[0])
+    parser.add_argument('--waypoints', required=True, type=Path, help='mission file (YAML)')
+    parser.add_argument('--hold', type=float, default=2.0,
+                        help='seconds to watch the swing after each arrival')
+    parser.add_argument('--json', action='store_true', help='print the results as JSON')
+    args, ros_args = parser.parse_known_args(argv)
+    try:
+        frame_id, waypoints = load_waypoints(args.waypoints)
+    except (OSError, KeyError, ValueError, yaml.YAMLError) as exc:
+        print(f'mission: error: {exc}', file=sys.stderr)
+        return 2
+    rclpy.init(args=ros_args)
+    node = MissionClient()
+    results = []
+    try:
+        if not node.client.wait_for_service(timeout_sec=20.0):
+            print('mission: error: plan_to_waypoint is not available', file=sys.stderr)
+            return 2
+        if not node.spin_until(lambda: node.vehicle is not None, 10.0):
+            print('mission: error: no vehicle/pose received', file=sys.stderr)
+            return 2
+        if not args.json:
+            print(f"{'#':>2} {'waypoint [m]':>20} {'planned [s]':>11} {'flown [s]':>9} "
+                  f"{'distance [m]':>12} {'residual swing [deg]':>20}")
+        for k, waypoint in enumerate(waypoints, 1):
+            result = node.fly_to(frame_id, waypoint, args.hold)
+            results.append(result)
+            if args.json:
+                continue
+            wp = '(' + ', '.join(f'{v:5.2f}' for v in waypoint) + ')'
+            if result['ok']:
+                print(f"{k:>2} {wp:>20} {result['planned_duration_s']:>11.2f} "
+                      f"{result['flight_time_s']:>9.2f} {result['final_distance_m']:>12.3f} "
+                      f"{result['residual_swing_deg']:>20.2f}", flush=True)
+            else:
+                print(f"{k:>2} {wp:>20} failed: {result['reason']}", flush=True)
+        if args.json:
+            print(json.dumps(results))
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0 if results and all(r['ok'] for r in results) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

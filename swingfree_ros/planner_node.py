@@ -1,0 +1,264 @@
+"""``planner_node``: serves ``plan_to_waypoint`` and streams 50 Hz setpoints.
+
+Glue only: messages become numpy arrays here, every decision is made by ``swingfree_core``
+(estimation, flight planning, the flight state machine), and the results go back out as
+messages. Interface: see the README's table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import threading
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from nav_msgs.srv import GetPlan
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from std_msgs.msg import String
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from swingfree_core import __version__
+from swingfree_core.actions import ActionGrid
+from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
+from swingfree_core.flight import Geofence, PlanningError, check_finite, plan_flight
+from swingfree_core.metrics import ArrivalRule
+from swingfree_core.model import LoadParams, PaperModel
+from swingfree_core.planning import GreedyPlanner
+from swingfree_core.supervisor import FlightSupervisor
+from swingfree_core.value import PsiFileError, load_psi_file
+
+from .conversions import make_path, make_setpoint, pose_position
+from .flight_log import FlightRecorder
+from .params import declare_parameters, default_psi_file
+from .stream import SetpointStream
+
+__all__ = ['PlannerNode', 'main']
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+STATUS_QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+PARAMETERS = {
+    'psi_file': ('', 'psi file (YAML) of the learned value function; empty: the installed '
+                     'params/psi_3d.yaml'),
+    'psi_trial': ('mean', "which psi of the file: 'mean' or a trial index"),
+    'cable_length': (0.62, 'cable length from attachment point to load centre [m]'),
+    'action_step': (0.05, 'spacing of the acceleration grid (-3..3 m/s^2 per axis) [m/s^2]'),
+    'rate_hz': (50.0, 'setpoint stream rate [Hz]; also the planning step'),
+    'max_duration': (15.0, 'longest plan accepted [s]'),
+    'arrival_radius': (0.05, 'default arrival radius when the request tolerance is 0 [m]'),
+    'geofence_min': ([-2.0, -2.0, 0.0], 'geofence lower corner (x, y, z), frame_id [m]'),
+    'geofence_max': ([2.0, 2.0, 2.5], 'geofence upper corner (x, y, z), frame_id [m]'),
+    'frame_id': ('world', 'frame of goals, mocap poses and setpoints (ENU, z up)'),
+    'mocap_timeout': (0.1, 'mocap older than this is stale: no plan from it [s]'),
+    'velocity_window': (0.05, 'history used to estimate velocities and swing rates [s]'),
+    'log_dir': ('', 'directory for one MCAP flight log per plan; empty: no logging'),
+}
+
+
+class PlannerNode(Node):
+    """The ``swingfree_planner`` node."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('swingfree_planner', **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        self.frame_id = p['frame_id']
+        self.rate_hz = float(p['rate_hz'])
+        self.max_duration = float(p['max_duration'])
+        self.arrival_radius = float(p['arrival_radius'])
+        self.mocap_timeout = float(p['mocap_timeout'])
+        self.load = LoadParams(cable_length=float(p['cable_length']))
+        self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
+        psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
+        trial = p['psi_trial'] if p['psi_trial'] == 'mean' else int(p['psi_trial'])
+        self.value = load_psi_file(psi_file, trial)  # PsiFileError ends main() with one line
+        self.planner = GreedyPlanner(
+            self.value, ActionGrid(step=float(p['action_step'])),
+            PaperModel(self.load, tau=1.0 / self.rate_hz))
+        self.estimator = MocapStateEstimator(window=float(p['velocity_window']))
+        self.supervisor = FlightSupervisor()
+        self.lock = threading.Lock()
+        self.rejected_frames = 0
+
+        self.recorder = FlightRecorder(
+            p['log_dir'], metadata={'psi': self.value.psi.tolist(), 'psi_file': psi_file,
+                                    'parameters': p, 'cable_length': self.load.cable_length,
+                                    'version': __version__},
+            logger=self.get_logger())
+
+        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle_pose,
+                                 qos_profile_sensor_data)
+        self.create_subscription(PoseStamped, 'load/pose', self._on_load_pose,
+                                 qos_profile_sensor_data)
+        self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
+        self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
+        self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
+        self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
+        self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
+        self.create_timer(1.0, self._on_heartbeat)
+        # The stream has its own thread with absolute deadlines: a plan being computed in the
+        # service callback cannot hold it back, and a late tick never shifts the next one.
+        self.stream = SetpointStream(1.0 / self.rate_hz, self._on_tick)
+        self.stream.start()
+        if self.recorder.error:
+            self._publish_status({'state': 'idle', 'plan_id': 0,
+                                  'reason': f'flight logging disabled: {self.recorder.error}'})
+        self.get_logger().info(
+            f'planning with {self.value.source}, psi={self.value.psi.round(1).tolist()}, '
+            f'{self.planner.grid.size} actions, {self.rate_hz:g} Hz, frame {self.frame_id}')
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # Mocap ------------------------------------------------------------------------------
+    def _on_pose(self, msg: PoseStamped, body: str) -> None:
+        stamp, position, frame = pose_position(msg)
+        if frame != self.frame_id:
+            self.rejected_frames += 1
+            self.get_logger().warn(f"{body} pose in frame '{frame}', expected "
+                                   f"'{self.frame_id}': ignored", throttle_duration_sec=2.0)
+            return
+        with self.lock:
+            ok = (self.estimator.add_vehicle if body == 'vehicle'
+                  else self.estimator.add_load)(stamp, position)
+            if ok and body == 'vehicle':
+                self.supervisor.set_hold_if_unset(position)
+        if ok:
+            self.recorder.write(f'{body}/pose', msg, stamp)
+
+    def _on_vehicle_pose(self, msg: PoseStamped) -> None:
+        self._on_pose(msg, 'vehicle')
+
+    def _on_load_pose(self, msg: PoseStamped) -> None:
+        self._on_pose(msg, 'load')
+
+    # Setpoint stream ----------------------------------------------------------------------
+    def _on_tick(self) -> None:
+        now = self.now()
+        with self.lock:
+            sp = self.supervisor.setpoint(now)
+            events = self.supervisor.pop_events()
+        if sp is not None:
+            msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
+                                sp.time_from_start)
+            self.setpoint_pub.publish(msg)
+            self.recorder.write('setpoint', msg, now)
+        for event in events:
+            self._publish_status(event)
+
+    def _on_heartbeat(self) -> None:
+        with self.lock:
+            state = {'state': self.supervisor.state, 'plan_id': self.supervisor.plan_id,
+                     'reason': self.supervisor.reason, 'stamp': round(self.now(), 6),
+                     'heartbeat': True, 'mocap_age_s': _finite(self.estimator.age(self.now()))}
+        self._publish_status(state)
+
+    def _publish_status(self, status: dict) -> None:
+        msg = String(data=json.dumps(status))
+        self.status_pub.publish(msg)
+        self.recorder.write('status', msg, self.now())
+        if status.get('state') == 'arrived' or status.get('state') == 'aborted':
+            self.recorder.finish_flight(status.get('plan_id'))
+
+    # Planning -----------------------------------------------------------------------------
+    def _on_plan_request(self, request: GetPlan.Request, response: GetPlan.Response):
+        now = self.now()
+        try:
+            plan, fly, t0 = self._plan(request, now)
+        except (PlanningError, StateUnavailable, ValueError) as exc:
+            reason = str(exc)
+            self.get_logger().error(f'plan_to_waypoint refused: {reason}')
+            with self.lock:
+                self.supervisor.refuse(now, reason)
+                events = self.supervisor.pop_events()
+            for event in events:
+                self._publish_status(event)
+            response.plan = Path()
+            response.plan.header.frame_id = self.frame_id
+            return response
+        path = make_path(self.frame_id, t0, plan.tau, plan.states[:, :3])
+        response.plan = path
+        if fly:
+            load_path = make_path(self.frame_id, t0, plan.tau,
+                                  plan.load_positions(self.load.cable_length))
+            with self.lock:
+                plan_id = self.supervisor.start(plan, t0, self.now())
+                events = self.supervisor.pop_events()
+            self.recorder.start_flight(plan_id, t0)
+            self.path_pub.publish(path)
+            self.load_path_pub.publish(load_path)
+            self.recorder.write('planned_path', path, t0)
+            self.recorder.write('predicted_load_path', load_path, t0)
+            for event in events:
+                self._publish_status(event)
+            self.get_logger().info(f'plan {plan_id}: {plan.summary()}')
+        return response
+
+    def _plan(self, request: GetPlan.Request, now: float):
+        goal_msg = request.goal
+        if goal_msg.header.frame_id != self.frame_id:
+            raise PlanningError(f"goal frame '{goal_msg.header.frame_id}' is not "
+                                f"'{self.frame_id}'")
+        _, goal, _ = pose_position(goal_msg)
+        goal = check_finite('goal', goal)
+        tolerance = float(request.tolerance)
+        if not math.isfinite(tolerance) or tolerance < 0:
+            raise PlanningError(f'tolerance must be a finite number >= 0, got {tolerance}')
+        arrival = ArrivalRule(radius=tolerance or self.arrival_radius,
+                              cable_length=self.load.cable_length, gravity=self.load.gravity)
+        if request.start.header.frame_id:
+            if request.start.header.frame_id != self.frame_id:
+                raise PlanningError(f"start frame '{request.start.header.frame_id}' is not "
+                                    f"'{self.frame_id}'")
+            start = np.zeros(10)
+            start[:3] = check_finite('start', pose_position(request.start)[1])
+            plan = plan_flight(self.planner, start, goal, self.max_duration, arrival,
+                               self.geofence)
+            return plan, False, now
+        with self.lock:
+            measured = self.estimator.state(now, self.mocap_timeout)
+            commanded = self.supervisor.commanded_state(now) if self.supervisor.flying \
+                else None
+        start = measured.copy()
+        if commanded is not None:  # replan from where the vehicle is being told to be
+            start[:3], start[3:6] = commanded
+        plan = plan_flight(self.planner, start, goal, self.max_duration, arrival, self.geofence)
+        return plan, True, now
+
+    def destroy_node(self) -> None:
+        self.stream.stop()
+        self.recorder.close()
+        super().destroy_node()
+
+
+def _finite(x: float):
+    return round(x, 4) if math.isfinite(x) else None
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = PlannerNode()
+    except (PsiFileError, ValueError) as exc:
+        print(f'planner_node: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,110 @@
+"""``sim_vehicle``: a simulated quadrotor with its load, seen by a Vicon-style mocap.
+
+Stands in for the hardware: tracks ``setpoint`` like an autopilot in offboard mode, and
+publishes ``vehicle/pose`` and ``load/pose`` (geometry_msgs/PoseStamped, sensor-data QoS) with
+optional noise, latency and dropouts. The physics is ``swingfree_core.vehicle_sim``.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from swingfree_core.model import LoadParams
+from swingfree_core.vehicle_sim import MocapChannel, TrackingGains, TrackingVehicle
+
+from .conversions import seconds_to_stamp, setpoint_fields
+from .params import declare_parameters
+
+__all__ = ['SimVehicleNode', 'main']
+
+PARAMETERS = {
+    'initial_position': ([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]'),
+    'initial_swing': ([0.0, 0.0], 'start load angles (phi, theta) [rad]'),
+    'cable_length': (0.62, 'cable length [m]'),
+    'mocap_rate_hz': (100.0, 'rate of the mocap poses [Hz]'),
+    'frame_id': ('world', 'frame of the poses and of the setpoints it accepts'),
+    'noise_std': (0.0, 'Gaussian noise on each mocap coordinate [m]'),
+    'latency': (0.0, 'mocap delivery delay; stamps stay the capture time [s]'),
+    'dropout': (0.0, 'probability that a mocap sample is lost'),
+    'seed': (0, 'random seed of noise and dropouts'),
+    'kp': (12.0, 'position gain of the simulated autopilot [1/s^2]'),
+    'kd': (7.0, 'velocity gain of the simulated autopilot [1/s]'),
+    'lag': (0.03, 'first-order lag of the achieved acceleration [s]'),
+    'max_accel': (6.0, 'per-axis limit of the commanded acceleration [m/s^2]'),
+}
+
+
+class SimVehicleNode(Node):
+    """The ``swingfree_sim_vehicle`` node."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('swingfree_sim_vehicle', **kwargs)
+        p = declare_parameters(self, PARAMETERS)
+        self.frame_id = p['frame_id']
+        gains = TrackingGains(kp=p['kp'], kd=p['kd'], lag=p['lag'], max_accel=p['max_accel'])
+        self.vehicle = TrackingVehicle(p['initial_position'], p['initial_swing'],
+                                       LoadParams(cable_length=p['cable_length']), gains)
+        self.mocap = MocapChannel(p['noise_std'], p['latency'], p['dropout'], p['seed'])
+        self.vehicle_pub = self.create_publisher(PoseStamped, 'vehicle/pose',
+                                                 qos_profile_sensor_data)
+        self.load_pub = self.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
+        self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
+        self.last_time = self.now()
+        self.create_timer(1.0 / p['mocap_rate_hz'], self._on_tick)
+        self.get_logger().info(f"simulated vehicle at {p['initial_position']}, "
+                               f"cable {p['cable_length']} m, mocap {p['mocap_rate_hz']} Hz")
+
+    def now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_setpoint(self, msg: MultiDOFJointTrajectory) -> None:
+        if msg.header.frame_id != self.frame_id or not msg.points:
+            self.get_logger().warn(f"setpoint in frame '{msg.header.frame_id}' ignored",
+                                   throttle_duration_sec=2.0)
+            return
+        _, position, velocity, acceleration, _ = setpoint_fields(msg)
+        if np.all(np.isfinite(np.concatenate([position, velocity, acceleration]))):
+            self.vehicle.command(position, velocity, acceleration)
+
+    def _on_tick(self) -> None:
+        now = self.now()
+        self.vehicle.advance(now - self.last_time)
+        self.last_time = now
+        self.mocap.capture(now, self.vehicle.vehicle_position, self.vehicle.load_position)
+        for stamp, vehicle, load in self.mocap.deliver(now):
+            self.vehicle_pub.publish(self._pose(stamp, vehicle))
+            self.load_pub.publish(self._pose(stamp, load))
+
+    def _pose(self, stamp: float, position: np.ndarray) -> PoseStamped:
+        msg = PoseStamped()
+        msg.header.frame_id = self.frame_id
+        msg.header.stamp = seconds_to_stamp(stamp)
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v)
+                                                                          for v in position)
+        msg.pose.orientation.w = 1.0
+        return msg
+
+
+def main(args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    node = SimVehicleNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""A fixed-rate loop on its own thread, with absolute deadlines.
+
+The ``k``-th tick is due at ``t0 + k * period`` (monotonic clock), whatever happened to the
+ticks before it: a late tick does not delay the next one, and ticks that are missed entirely
+(the process was not scheduled for more than a period) are counted and skipped, so the phase
+never drifts. rclpy timers on a multi-threaded executor were measured far less regular here.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+__all__ = ['SetpointStream']
+
+
+class SetpointStream:
+    """Calls ``tick()`` every ``period`` seconds until :meth:`stop`."""
+
+    def __init__(self, period: float, tick) -> None:
+        self.period = float(period)
+        self.tick = tick
+        self.missed = 0
+        self.ticks = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name='setpoint-stream', daemon=True)
+
+    def start(self) -> None:
+        # A short GIL switch interval lets this thread in within ~0.5 ms even while another
+        # thread plans in pure Python (the default is 5 ms).
+        sys.setswitchinterval(5e-4)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
+
+    def _run(self) -> None:
+        t0 = time.monotonic()
+        k = 0
+        while not self._stop.is_set():
+            k += 1
+            due = t0 + k * self.period
+            delay = due - time.monotonic()
+            if delay > 0 and self._stop.wait(delay):
+                return
+            late = time.monotonic() - due
+            if late >= self.period:
+                skipped = int(late // self.period)
+                self.missed += skipped
+                k += skipped
+            self.tick()
+            self.ticks += 1

@@ -1,0 +1,28 @@
+"""Shared fixtures. Node tests get their own ROS_DOMAIN_ID per test session."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+PARAMS = REPO / 'params'
+
+
+@pytest.fixture(scope='session')
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope='session')
+def python() -> str:
+    return sys.executable
+
+
+def pytest_configure(config):
+    # One domain per test run (pid-derived, within the 0..101 range Fast DDS allows on Linux)
+    # so concurrent runs on one machine never see each other's nodes.
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))

@@ -1,0 +1,145 @@
+"""Flight planning, setpoint sampling and the state machine, without ROS."""
+
+import random
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
+from swingfree_core.flight import Geofence, PlanningError, plan_flight
+from swingfree_core.metrics import ArrivalRule
+from swingfree_core.model import load_offset, make_state
+from swingfree_core.planning import GreedyPlanner
+from swingfree_core.supervisor import FlightSupervisor
+from swingfree_core.value import ValueFunction
+from swingfree_ros.stream import SetpointStream
+
+PLANNER = GreedyPlanner(ValueFunction([-111213.0, -1486.0, -350579.0, -1175.6]))
+FENCE = Geofence((-2.0, -2.0, 0.0), (2.0, 2.0, 2.5))
+START = make_state((-1.0, -1.0, 1.0))
+GOAL = np.array([1.0, 1.0, 1.0])
+
+
+def make_plan():
+    return plan_flight(PLANNER, START, GOAL, 15.0, ArrivalRule(), FENCE)
+
+
+def test_plan_ends_at_the_goal_and_samples_continuously():
+    plan = make_plan()
+    assert plan.reached and np.linalg.norm(plan.states[-1, :3] - GOAL) <= 0.05
+    t = np.arange(0.0, plan.duration + 0.5, 0.003)
+    pos = np.array([plan.sample(x).position for x in t])
+    assert np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1)) < 0.01  # no jumps
+    k = 37
+    np.testing.assert_allclose(plan.sample(k * plan.tau).position, plan.states[k, :3])
+    end = plan.sample(plan.duration + 1.0)
+    np.testing.assert_allclose(end.velocity, 0.0)
+    np.testing.assert_allclose(end.position, plan.states[-1, :3])
+
+
+@pytest.mark.parametrize('goal,start,message', [
+    ((np.nan, 0.0, 1.0), START, 'goal contains NaN or inf'),
+    ((0.0, np.inf, 1.0), START, 'goal contains NaN or inf'),
+    ((3.0, 0.0, 1.0), START, 'outside the geofence'),
+    ((0.0, 0.0, 1.0), make_state((5.0, 0.0, 1.0)), 'start .* is outside the geofence'),
+    ((0.0, 0.0, 1.0), make_state((np.nan, 0.0, 1.0)), 'start state contains NaN'),
+])
+def test_bad_requests_are_refused_with_a_reason(goal, start, message):
+    with pytest.raises(PlanningError, match=message):
+        plan_flight(PLANNER, start, goal, 15.0, ArrivalRule(), FENCE)
+
+
+def test_a_plan_that_cannot_arrive_in_time_is_refused():
+    with pytest.raises(PlanningError, match=r'cannot arrive within max_duration 2 s'):
+        plan_flight(PLANNER, START, GOAL, 2.0, ArrivalRule(), FENCE)
+
+
+def test_a_path_leaving_the_geofence_is_refused():
+    tight = Geofence((-1.05, -1.05, 0.95), (1.05, 1.05, 1.05))
+    fast = make_state((-1.0, -1.0, 1.0), velocity=(0.0, 0.0, 1.5))
+    with pytest.raises(PlanningError, match='leaves the geofence'):
+        plan_flight(PLANNER, fast, GOAL, 15.0, ArrivalRule(), tight)
+
+
+def test_supervisor_holds_flies_preempts_and_arrives():
+    sup = FlightSupervisor()
+    assert sup.setpoint(0.0) is None
+    sup.set_hold_if_unset((-1.0, -1.0, 1.0))
+    np.testing.assert_allclose(sup.setpoint(1.0).position, (-1.0, -1.0, 1.0))
+    plan = make_plan()
+    first = sup.start(plan, t0=10.0, now=10.01)
+    mid = sup.setpoint(12.0)
+    np.testing.assert_allclose(mid.position, plan.sample(2.0).position)
+    second = sup.start(plan, t0=12.0, now=12.0)
+    events = sup.pop_events()
+    assert [e['state'] for e in events] == ['flying', 'aborted', 'flying']
+    assert events[1]['plan_id'] == first and second == first + 1
+    sup.setpoint(12.0 + plan.duration + 0.01)
+    (arrived,) = sup.pop_events()
+    assert arrived['state'] == 'arrived' and arrived['plan_id'] == second
+    np.testing.assert_allclose(sup.setpoint(100.0).position, plan.states[-1, :3])
+    sup.refuse(101.0, 'goal frame wrong')
+    (refused,) = sup.pop_events()
+    assert refused['refused'] and sup.state == 'arrived'
+
+
+def test_delayed_ticks_never_stretch_the_flight():
+    """Ticks are delayed at random by up to 2.5 periods: every setpoint is the plan at the
+    elapsed time, the phase of the ticks does not drift, and the flight ends on time."""
+    plan = make_plan()
+    sup = FlightSupervisor()
+    sup.set_hold_if_unset(START[:3])
+    rng = random.Random(1)
+    log, lock = [], threading.Lock()
+    t0 = time.monotonic()
+    sup.start(plan, t0, t0)
+
+    def tick():
+        now = time.monotonic()
+        with lock:
+            log.append((now, sup.setpoint(now), sup.pop_events()))
+        if rng.random() < 0.1:
+            time.sleep(rng.uniform(0.0, 0.05))  # a late tick
+
+    stream = SetpointStream(0.02, tick)
+    stream.start()
+    deadline = time.monotonic() + plan.duration + 5.0
+    while time.monotonic() < deadline and not any(
+            e['state'] == 'arrived' for _, _, events in log for e in events):
+        time.sleep(0.05)
+    stream.stop()
+    arrivals = [now for now, _, events in log if any(e['state'] == 'arrived' for e in events)]
+    assert arrivals, 'the flight never ended'
+    assert arrivals[0] - t0 == pytest.approx(plan.duration, abs=0.02 + 0.06)
+    for now, sp, _ in log:
+        if now - t0 < plan.duration:
+            np.testing.assert_allclose(sp.position, plan.sample(now - t0).position, atol=1e-9)
+    starts = np.array([now for now, _, _ in log]) - t0
+    phase = np.mod(starts, 0.02)
+    on_time = np.minimum(phase, 0.02 - phase) < 0.004
+    assert on_time.mean() > 0.6  # most ticks on their 20 ms grid despite the delays
+    assert stream.missed > 0  # the long delays really skipped ticks
+
+
+def test_estimator_recovers_velocity_swing_and_rates():
+    est = MocapStateEstimator(window=0.05)
+    v = np.array([0.5, -0.2, 0.1])
+    omega = np.array([0.3, -0.4])  # rad/s
+    for k in range(30):
+        t = 100.0 + 0.01 * k
+        p = np.array([1.0, 2.0, 1.0]) + v * (t - 100.0)
+        eta = np.array([0.05, -0.02]) + omega * (t - 100.0)
+        est.add_vehicle(t, p)
+        est.add_load(t, p + load_offset(eta, 0.62))
+    s = est.state(100.3, timeout=0.1)
+    np.testing.assert_allclose(s[3:6], v, atol=1e-9)
+    np.testing.assert_allclose(s[6:8], np.array([0.05, -0.02]) + omega * 0.29, atol=1e-9)
+    np.testing.assert_allclose(s[8:10], omega, rtol=1e-3)
+    with pytest.raises(StateUnavailable, match='stale'):
+        est.state(100.5, timeout=0.1)
+    assert not est.add_vehicle(100.0, p)  # out of order
+    assert not est.add_load(101.0, [np.nan, 0, 0])
+    with pytest.raises(StateUnavailable, match='no vehicle pose'):
+        MocapStateEstimator().state(0.0, 0.1)
