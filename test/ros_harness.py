@@ -1,0 +1,128 @@
+"""Helpers for node tests: start the executables as OS processes, talk to them over DDS.
+
+Processes are started from their console scripts (what ``ros2 run`` does), in the test run's
+own ROS_DOMAIN_ID. Every wait has a deadline; nothing sleeps for a fixed time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from nav_msgs.srv import GetPlan
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import String
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from swingfree_ros.conversions import pose_position, setpoint_fields
+from swingfree_ros.planner_node import LATCHED, STATUS_QOS
+
+BIN = Path(sys.executable).parent
+
+
+class NodeProcess:
+    """One executable with ROS arguments; stopped with SIGINT like Ctrl-C, killed if stuck."""
+
+    def __init__(self, exe: str, namespace: str = '/', params: dict | None = None,
+                 log_path: Path | None = None) -> None:
+        args = [str(BIN / exe), '--ros-args', '-r', f'__ns:={namespace}']
+        for key, value in (params or {}).items():
+            if isinstance(value, (list, tuple)):
+                value = '[' + ','.join(str(float(v)) for v in value) + ']'
+            args += ['-p', f'{key}:={value}']
+        self.log_path = log_path
+        self._log = open(log_path, 'w') if log_path else subprocess.DEVNULL
+        self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
+                                     env=dict(os.environ))
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 10.0) -> int:
+        if self.alive():
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        if self.log_path:
+            self._log.close()
+        return self.proc.returncode
+
+    def output(self) -> str:
+        return self.log_path.read_text() if self.log_path else ''
+
+
+class Probe(Node):
+    """Test-side node for one namespace: records setpoints, statuses, paths and poses."""
+
+    def __init__(self, namespace: str = '/') -> None:
+        super().__init__('test_probe', namespace=namespace)
+        self.setpoints: list[tuple] = []   # (receive time, stamp, pos, vel, acc, tfs)
+        self.statuses: list[dict] = []
+        self.paths: list[PathMsg] = []
+        self.vehicle: list[tuple] = []
+        self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 100)
+        self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
+        self.create_subscription(PathMsg, 'planned_path', self.paths.append, LATCHED)
+        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
+                                 qos_profile_sensor_data)
+        self.client = self.create_client(GetPlan, 'plan_to_waypoint')
+
+    def _on_setpoint(self, msg) -> None:
+        self.setpoints.append((time.monotonic(),) + setpoint_fields(msg))
+
+    def _on_status(self, msg) -> None:
+        self.statuses.append(json.loads(msg.data))
+
+    def _on_pose(self, msg) -> None:
+        self.vehicle.append(pose_position(msg)[:2])
+
+    def spin_until(self, predicate, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            rclpy.spin_once(self, timeout_sec=0.01)
+        return bool(predicate())
+
+    def spin_for(self, seconds: float) -> None:
+        self.spin_until(lambda: False, seconds)
+
+    def request(self, goal, frame='world', start=None, start_frame='world', tolerance=0.0,
+                timeout: float = 10.0) -> PathMsg:
+        assert self.client.wait_for_service(timeout_sec=15.0), 'service not available'
+        req = GetPlan.Request()
+        req.goal.header.frame_id = frame
+        req.goal.pose.position.x, req.goal.pose.position.y, req.goal.pose.position.z = \
+            (float(v) for v in goal)
+        if start is not None:
+            req.start.header.frame_id = start_frame
+            req.start.pose.position.x, req.start.pose.position.y, \
+                req.start.pose.position.z = (float(v) for v in start)
+        req.tolerance = float(tolerance)
+        future = self.client.call_async(req)
+        assert self.spin_until(future.done, timeout), 'no service response'
+        return future.result().plan
+
+    def events(self, state: str) -> list[dict]:
+        """Status changes (not heartbeats) with the given state."""
+        return [s for s in self.statuses if s['state'] == state and not s.get('heartbeat')]
+
+    def last_status(self, **match) -> dict | None:
+        for status in reversed(self.statuses):
+            if status.get('heartbeat') and 'heartbeat' not in match:
+                continue
+            if all(status.get(k) == v for k, v in match.items()):
+                return status
+        return None

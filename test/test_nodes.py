@@ -1,0 +1,219 @@
+"""Planner and simulated vehicle as separate processes, over real rclpy and Fast DDS."""
+
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from ros_harness import NodeProcess, Probe
+
+HOME = (-1.0, -1.0, 1.0)
+
+
+@pytest.fixture(scope='module')
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+@pytest.fixture(scope='module')
+def system(ros, tmp_path_factory):
+    """Planner + simulated vehicle in namespace /t, as `ros2 run` would start them."""
+    logs = tmp_path_factory.mktemp('t')
+    sim = NodeProcess('sim_vehicle', '/t', {'initial_position': HOME}, logs / 'sim.log')
+    planner = NodeProcess('planner_node', '/t', {'log_dir': str(logs)}, logs / 'planner.log')
+    probe = Probe('/t')
+    assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+    yield probe, planner, sim
+    probe.destroy_node()
+    assert planner.stop() == 0, planner.output()
+    sim.stop()
+
+
+def positions(setpoints):
+    return np.array([s[2] for s in setpoints])
+
+
+def test_stream_holds_the_first_measured_pose(system):
+    probe, _, _ = system
+    np.testing.assert_allclose(probe.setpoints[-1][2], HOME, atol=1e-3)
+    np.testing.assert_allclose(probe.setpoints[-1][3], 0.0)
+
+
+def test_a_planned_flight_arrives_on_time_at_50_hz(system):
+    probe, _, _ = system
+    goal = (1.0, 1.0, 1.2)
+    n0 = len(probe.setpoints)
+    path = probe.request(goal)
+    assert len(path.poses) > 100
+    end = path.poses[-1].pose.position
+    assert math.dist((end.x, end.y, end.z), goal) <= 0.05
+    stamps = np.array([p.header.stamp.sec + 1e-9 * p.header.stamp.nanosec for p in path.poses])
+    np.testing.assert_allclose(np.diff(stamps), 0.02, atol=1e-6)
+    assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    arrived = probe.last_status(state='arrived')
+    flying = probe.last_status(state='flying', plan_id=arrived['plan_id'])
+    # The flight lasts as long as the plan, whatever the ticks did.
+    assert arrived['stamp'] - flying['plan_start'] == pytest.approx(
+        arrived['plan_duration'], abs=0.05)
+    flight = [s for s in probe.setpoints[n0:] if 0 < s[5] < arrived['plan_duration']]
+    offsets = np.array([s[1] - s[5] for s in flight])  # stamp - time_from_start = t0
+    assert np.ptp(offsets) < 2e-3
+    periods = np.diff([s[1] for s in probe.setpoints[n0:]])
+    assert np.median(periods) == pytest.approx(0.02, abs=5e-4)
+    assert np.mean(np.abs(periods - 0.02) < 0.005) > 0.95 and periods.max() < 0.1
+    # The simulated vehicle really got there.
+    assert probe.spin_until(lambda: math.dist(probe.vehicle[-1][1], goal) < 0.05, 5.0)
+
+
+def test_a_start_pose_plans_without_flying(system):
+    probe, _, _ = system
+    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    before = probe.setpoints[-1][2]
+    flights = len(probe.events('flying'))
+    path = probe.request((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.5))
+    first = path.poses[0].pose.position
+    assert (first.x, first.y, first.z) == (-1.5, 1.5, 0.5) and len(path.poses) > 50
+    probe.spin_for(0.3)
+    assert len(probe.events('flying')) == flights
+    np.testing.assert_allclose(probe.setpoints[-1][2], before, atol=1e-9)
+
+
+BAD_REQUESTS = {
+    'nan_goal': (dict(goal=(math.nan, 0.0, 1.0)), 'goal contains NaN or inf'),
+    'inf_goal': (dict(goal=(0.0, math.inf, 1.0)), 'goal contains NaN or inf'),
+    'wrong_frame': (dict(goal=(0.0, 0.0, 1.0), frame='map'), "goal frame 'map' is not 'world'"),
+    'empty_frame': (dict(goal=(0.0, 0.0, 1.0), frame=''), "goal frame '' is not 'world'"),
+    'start_frame': (dict(goal=(0.0, 0.0, 1.0), start=(0, 0, 1), start_frame='odom'),
+                    "start frame 'odom'"),
+    'outside_fence': (dict(goal=(0.0, 5.0, 1.0)), 'outside the geofence'),
+    'below_ground': (dict(goal=(0.0, 0.0, -0.5)), 'outside the geofence'),
+    'nan_tolerance': (dict(goal=(0.0, 0.0, 1.0), tolerance=math.nan), 'tolerance must be'),
+}
+
+
+@pytest.mark.parametrize('case', sorted(BAD_REQUESTS))
+def test_bad_requests_get_an_empty_plan_and_change_nothing(system, case):
+    probe, planner, _ = system
+    kwargs, reason = BAD_REQUESTS[case]
+    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    before = probe.setpoints[-1][2]
+    n = len(probe.setpoints)
+    path = probe.request(**kwargs)
+    assert len(path.poses) == 0
+    assert probe.spin_until(lambda: any(reason in s['reason'] for s in probe.statuses[-5:]
+                                        if s.get('refused')), 5.0)
+    assert probe.spin_until(lambda: len(probe.setpoints) > n + 10, 5.0)  # stream goes on
+    np.testing.assert_allclose(probe.setpoints[-1][2], before, atol=1e-9)
+    assert planner.alive()
+
+
+def test_preemption_keeps_the_stream_continuous(system):
+    probe, _, _ = system
+    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    n0 = len(probe.setpoints)
+    probe.request((-1.0, 1.0, 1.5))
+    first = probe.statuses[-1]['plan_id'] if probe.statuses else 0
+    probe.spin_for(1.5)
+    probe.request((1.0, -1.0, 0.8))
+    assert probe.spin_until(lambda: probe.last_status(state='aborted') is not None, 5.0)
+    aborted = probe.last_status(state='aborted')
+    assert 'preempted' in aborted['reason'] and aborted['plan_id'] >= first
+    assert probe.spin_until(
+        lambda: (s := probe.last_status(state='arrived')) is not None
+        and s['plan_id'] == aborted['plan_id'] + 1, 20.0)
+    sp = sorted(probe.setpoints[n0:], key=lambda s: s[1])
+    pos = positions(sp)
+    vel = np.array([s[3] for s in sp])
+    dt = np.diff([s[1] for s in sp])
+    # No jump anywhere: each step moves no more than the speed allows, and the velocity no
+    # more than the largest acceleration (3 m/s^2 per axis) allows over twice the interval
+    # (the first sample of a new plan comes one planning latency after its time zero).
+    speed = np.linalg.norm(vel, axis=1).max()
+    assert np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1) - speed * dt) < 0.01
+    a_max = 3.0 * math.sqrt(3.0)
+    assert np.all(np.linalg.norm(np.diff(vel, axis=0), axis=1) <= a_max * 2 * dt + 0.02)
+
+
+def test_without_mocap_no_plan_is_flown_and_no_stream_starts(ros, tmp_path):
+    planner = NodeProcess('planner_node', '/lonely', {'max_duration': 2.0},
+                          tmp_path / 'planner.log')
+    probe = Probe('/lonely')
+    try:
+        assert len(probe.request((0.0, 0.0, 1.0)).poses) == 0
+        assert probe.spin_until(lambda: any('no vehicle pose received yet' in s['reason']
+                                            for s in probe.statuses), 5.0)
+        long_way = probe.request((1.9, 1.9, 2.0), start=(-1.9, -1.9, 0.2))
+        assert len(long_way.poses) == 0
+        assert probe.spin_until(lambda: any('cannot arrive within max_duration 2 s'
+                                            in s['reason'] for s in probe.statuses), 5.0)
+        assert probe.setpoints == [] and planner.alive()
+    finally:
+        probe.destroy_node()
+        planner.stop()
+
+
+def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
+    sim = NodeProcess('sim_vehicle', '/stale', {}, tmp_path / 'sim.log')
+    planner = NodeProcess('planner_node', '/stale', {}, tmp_path / 'planner.log')
+    probe = Probe('/stale')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
+        sim.stop()
+        n = len(probe.vehicle)
+        assert probe.spin_until(lambda: len(probe.setpoints) > 20, 5.0)
+        assert len(probe.vehicle) <= n + 1  # the mocap really is gone
+        assert len(probe.request((0.0, 0.0, 1.0)).poses) == 0
+        assert probe.spin_until(lambda: any('mocap is stale' in s['reason']
+                                            for s in probe.statuses), 5.0)
+        n = len(probe.setpoints)
+        assert probe.spin_until(lambda: len(probe.setpoints) > n + 10, 5.0)
+    finally:
+        probe.destroy_node()
+        planner.stop()
+
+
+def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
+    starts = {'/quad1': (-1.0, -1.0, 1.0), '/quad2': (1.0, 1.0, 1.5)}
+    goals = {'/quad1': (1.0, -1.0, 1.0), '/quad2': (-1.0, 1.0, 0.8)}
+    procs, probes = [], {}
+    try:
+        for ns, start in starts.items():
+            procs.append(NodeProcess('sim_vehicle', ns, {'initial_position': start},
+                                     tmp_path / f'{ns[1:]}_sim.log'))
+            procs.append(NodeProcess('planner_node', ns, {}, tmp_path / f'{ns[1:]}_pl.log'))
+            probes[ns] = Probe(ns)
+        for ns, probe in probes.items():
+            assert probe.spin_until(lambda p=probe: len(p.setpoints) > 5, 20.0)
+            np.testing.assert_allclose(probe.setpoints[-1][2], starts[ns], atol=1e-3)
+        for ns, probe in probes.items():
+            assert len(probe.request(goals[ns]).poses) > 0
+        for ns, probe in probes.items():
+            others = [p for n, p in probes.items() if n != ns]
+            assert probe.spin_until(lambda p=probe: p.last_status(state='arrived') is not None,
+                                    20.0)
+            for other in others:
+                rclpy.spin_once(other, timeout_sec=0.0)
+        for ns, probe in probes.items():
+            end = probe.setpoints[-1][2]
+            assert math.dist(end, goals[ns]) < 0.06
+            assert math.dist(probe.vehicle[-1][1], goals[ns]) < 0.1
+            assert len(probe.events('flying')) == 1
+    finally:
+        for probe in probes.values():
+            probe.destroy_node()
+        for proc in procs:
+            proc.stop()
+
+
+def test_a_bad_psi_file_stops_the_node_with_one_line(ros, tmp_path):
+    bad = tmp_path / 'psi.yaml'
+    bad.write_text('psi: {mean: [-1, -2, 0.5, -4]}\n')
+    proc = NodeProcess('planner_node', '/bad', {'psi_file': str(bad)}, tmp_path / 'out.log')
+    proc.proc.wait(30)
+    assert proc.proc.returncode == 2
+    lines = [line for line in proc.output().splitlines() if line.strip()]
+    assert lines == [f'planner_node: error: {bad}: psi.mean: psi[2] = 0.5 >= 0; every '
+                     'component must be negative (Proposition A.1), otherwise the value '
+                     'function has no maximum at the goal']
