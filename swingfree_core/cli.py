@@ -70,6 +70,35 @@ def _add_plan(sub) -> None:
     p.add_argument('--json', action='store_true', help='print the summary as JSON')
 
 
+def _add_evaluate(sub) -> None:
+    from .experiments import EXPERIMENTS
+    p = sub.add_parser('evaluate', help="reproduce the paper's experiments")
+    p.add_argument('--experiment', required=True, choices=sorted(EXPERIMENTS))
+    p.add_argument('--trials', type=int, default=None, help='use the first N trials only')
+    p.add_argument('--seed', type=int, default=0)
+    p.add_argument('--out', type=Path, default=Path('out/evaluation'), help='output directory')
+    p.add_argument('--psi-3d', type=Path, default=_params('psi_3d.yaml'))
+    p.add_argument('--psi-2d', type=Path, default=_params('psi_2d.yaml'))
+    p.add_argument('--mission', type=Path, default=_params('mission_9.yaml'))
+    p.add_argument('--json', action='store_true')
+
+
+def _params(name: str) -> Path:
+    return Path(__file__).resolve().parents[1] / 'params' / name
+
+
+def _add_logs(sub) -> None:
+    p = sub.add_parser('compare', help='flown swing against predicted swing, from flight logs')
+    p.add_argument('flights', nargs='+', type=Path,
+                   help='flight logs: our .mcap files, any .mcap, or ros2 bag directories')
+    p.add_argument('--out', type=Path, default=None, help='directory for the PNG figures')
+    p.add_argument('--json', action='store_true')
+    p = sub.add_parser('recover', help='make a valid, indexed MCAP of a truncated flight log')
+    p.add_argument('file', type=Path)
+    p.add_argument('--out', required=True, type=Path, help='repaired file (must not exist)')
+    p.add_argument('--json', action='store_true')
+
+
 def _add_bench(sub) -> None:
     p = sub.add_parser('bench', help='measure planning and learning speed')
     p.add_argument('--brute-steps', type=int, default=None,
@@ -137,6 +166,75 @@ def _cmd_plan(args) -> int:
     return 0 if summary['reached'] else 1
 
 
+def _cmd_evaluate(args) -> int:
+    from tqdm import tqdm
+
+    from .experiments import EXPERIMENTS, run_experiment
+    with tqdm(total=EXPERIMENTS[args.experiment][1], desc=args.experiment, unit='part',
+              disable=args.json or None) as bar:
+        result = run_experiment(args.experiment, args, args.out, progress=bar.update)
+    if args.json:
+        print(json.dumps(result.get('rows', result)))
+    else:
+        for path in result['files']:
+            print(f'wrote {path}')
+        md = args.out / f'{args.experiment}.md'
+        if md.exists():
+            print(md.read_text())
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .compare import compare_flight
+    from .flightlog import read_flight_log
+    from .plots import plot_flight_comparison
+    results = []
+    for flight in args.flights:
+        comparison = compare_flight(read_flight_log(flight))
+        if args.out:
+            args.out.mkdir(parents=True, exist_ok=True)
+            png = args.out / f'{flight.stem or flight.name}_compare.png'
+            plot_flight_comparison(png, comparison, f'{flight.name}: flown vs predicted')
+            comparison.summary['plot'] = str(png)
+        results.append(comparison.summary)
+    if args.json:
+        print(json.dumps(results if len(results) > 1 else results[0]))
+        return 0
+    print(f"{'flight':<40} {'':>9} {'max swing':>9} {'residual':>9} {'arrival':>8}")
+    for s in results:
+        name = Path(s['source']).name
+        for key in ('flown', 'predicted', 'cubic', 'dp'):
+            r = s[key]
+            print(f"{name:<40} {key:>9} {_num(r['max_swing_deg'], 9)} "
+                  f"{_num(r['residual_swing_deg'], 9)} {_num(r['arrival_time_s'], 8)}")
+            name = ''
+        print(f"{'':<40} {'':>9} swing rms error {_num(s['swing_rms_error_deg'], 6)} deg, "
+              f"correlation {_num(s['swing_correlation'], 6)}")
+        for note in s['notes']:
+            print(f"{'':<40} note: {note}")
+        if 'plot' in s:
+            print(f"{'':<40} plot: {s['plot']}")
+    return 0
+
+
+def _num(value, width: int) -> str:
+    return f'{value:>{width}.2f}' if isinstance(value, (int, float)) else f"{'-':>{width}}"
+
+
+def _cmd_recover(args) -> int:
+    from .flightlog import recover
+    if args.out.exists():
+        raise ValueError(f'{args.out} exists; choose another --out')
+    result = recover(args.file, args.out)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        state = 'was truncated' if result['truncated'] else 'was complete'
+        print(f"{args.file} {state}: wrote {result['messages']} messages on "
+              f"{result['channels']} channels to {args.out}")
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from .bench import run_benchmarks
     report = run_benchmarks(brute_steps=args.brute_steps,
@@ -157,18 +255,21 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
     _add_train(sub)
     _add_plan(sub)
+    _add_evaluate(sub)
+    _add_logs(sub)
     _add_bench(sub)
     return parser
 
 
-COMMANDS = {'train': _cmd_train, 'plan': _cmd_plan, 'bench': _cmd_bench}
+COMMANDS = {'train': _cmd_train, 'plan': _cmd_plan, 'evaluate': _cmd_evaluate,
+            'compare': _cmd_compare, 'recover': _cmd_recover, 'bench': _cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except (PsiFileError, ValueError) as exc:
+    except (PsiFileError, ValueError, OSError) as exc:
         print(f'swingfree {args.command}: error: {exc}', file=sys.stderr)
         return 2
 

@@ -69,3 +69,100 @@ def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> Non
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_methods(path: str | Path, runs, tau: float, title: str) -> None:
+    """Speed and swing over time of several methods, with the 3 s hold shaded (Fig. 6)."""
+    plt = _pyplot()
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
+    for run in runs:
+        states = np.concatenate([run.states, run.held[1:]])
+        t = np.arange(len(states)) * tau
+        ax1.plot(t, np.linalg.norm(states[:, 3:6], axis=1), label=run.name)
+        ax2.plot(t, np.degrees(np.linalg.norm(states[:, 6:8], axis=1)), label=run.name)
+    end = len(runs[0].actions) * tau
+    for ax in (ax1, ax2):
+        ax.axvspan(end, end + (len(runs[0].held) - 1) * tau, color='0.9', label='_hold')
+        ax.grid(True, alpha=0.3)
+    ax1.set_ylabel('speed [m/s]')
+    ax2.set_ylabel('swing |eta| [deg]')
+    ax2.set_xlabel('time [s] (shaded: holding position after the trajectory)')
+    ax1.legend(fontsize=8)
+    ax1.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_trials(path: str | Path, result, title: str) -> None:
+    """Vehicle position and load swing of every trial's trajectory (Fig. 5)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    for n in range(result.states.shape[1]):
+        states, _ = result.trajectory(n)
+        t = np.arange(len(states)) * result.tau
+        for k, ax in enumerate(axes.flat[:3]):
+            ax.plot(t, states[:, k], lw=0.6, alpha=0.5, color='C0')
+        axes[1, 1].plot(t, np.degrees(np.linalg.norm(states[:, 6:8], axis=1)), lw=0.6,
+                        alpha=0.5, color='C3')
+    for ax, label in zip(axes.flat, ('x to goal [m]', 'y to goal [m]', 'z to goal [m]',
+                                     'load swing |eta| [deg]')):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel('time [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_mission(path: str | Path, segments, start, title: str) -> None:
+    """3D path of vehicle and load over a multi-waypoint mission."""
+    plt = _pyplot()
+    from .model import load_offset
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection='3d')
+    for k, seg in enumerate(segments):
+        s = seg['states']
+        load = s[:, :3] + load_offset(s[:, 6:8], 0.62)
+        ax.plot(s[:, 0], s[:, 1], s[:, 2], color='C0', lw=1.2,
+                label='vehicle' if k == 0 else None)
+        ax.plot(load[:, 0], load[:, 1], load[:, 2], color='C3', lw=0.8, alpha=0.7,
+                label='load' if k == 0 else None)
+        ax.scatter(*seg['goal'], color='k', s=15)
+        ax.text(*seg['goal'], f" {seg['segment']}", fontsize=8)
+    ax.scatter(*start, color='g', s=30, label='start')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_zlabel('z [m]')
+    ax.set_title(title)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_flight_comparison(path: str | Path, comparison, title: str) -> None:
+    """Vehicle x, y, z and load phi, theta over time: flown, predicted, cubic, DP (Fig. 9)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
+    styles = {'flown': dict(color='k', lw=1.6), 'predicted': dict(color='C0', lw=1.2),
+              'cubic': dict(color='C1', lw=1.0, ls='--'), 'dp': dict(color='C2', lw=1.0,
+                                                                      ls='--')}
+    labels = ('x [m]', 'y [m]', 'z [m]', 'phi [deg]', 'theta [deg]')
+    for name, series in comparison.series.items():
+        data = np.column_stack([series.position, np.degrees(series.eta)])
+        for k, ax in enumerate(axes):
+            ax.plot(series.t, data[:, k], label=name, **styles.get(name, {}))
+    duration = comparison.summary['plan_duration_s']
+    for ax, label in zip(axes, labels):
+        ax.set_ylabel(label)
+        ax.axvline(duration, color='0.6', lw=0.8)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8, ncol=4)
+    axes[-1].set_xlabel('time since the plan started [s] (grey line: end of the plan)')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

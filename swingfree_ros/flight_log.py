@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 import queue
+import tempfile
 import threading
 import time
 from datetime import datetime, timezone
@@ -73,6 +74,16 @@ class _FlightFile:
             self.stream.close()
 
 
+def _writable(directory: Path) -> bool:
+    """Whether a file can be created there (os.access says yes to root even on read-only
+    file systems, so try it)."""
+    try:
+        with tempfile.TemporaryFile(dir=directory, prefix='.swingfree-probe-'):
+            return True
+    except OSError:
+        return False
+
+
 class FlightRecorder:
     """Records flights into ``log_dir``; disabled (with ``error`` set) when it cannot.
 
@@ -95,12 +106,13 @@ class FlightRecorder:
         self.dropped = 0
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._plan_id: int | None = None
+        self._close_at: float | None = None
         self._thread: threading.Thread | None = None
         if self.log_dir is None:
             return
         if not self.log_dir.is_dir():
             self._fail(f"log_dir '{self.log_dir}' does not exist")
-        elif not os.access(self.log_dir, os.W_OK | os.X_OK):
+        elif not _writable(self.log_dir):
             self._fail(f"log_dir '{self.log_dir}' is not writable")
         else:
             self._thread = threading.Thread(target=self._run, name='flight-recorder',
@@ -119,17 +131,28 @@ class FlightRecorder:
     def start_flight(self, plan_id: int, t0: float) -> None:
         if self.enabled:
             self._plan_id = plan_id
+            self._close_at = None
             self._queue.put(('open', plan_id, t0))
 
-    def finish_flight(self, plan_id) -> None:
-        """Close the file of ``plan_id`` if it is the flight being recorded."""
+    def finish_flight(self, plan_id, after: float = 0.0) -> None:
+        """Close the file of ``plan_id``, if it is the flight being recorded, ``after``
+        seconds from now (so the swing after arrival is in the log too)."""
         if self.enabled and plan_id is not None and plan_id == self._plan_id:
-            self._plan_id = None
-            self._queue.put(('close', plan_id, None))
+            self._close_at = time.monotonic() + after
+            self.poll()
+
+    def poll(self) -> None:
+        """Close the current file once its closing time has come (called at least at 1 Hz)."""
+        if self._close_at is not None and time.monotonic() >= self._close_at:
+            self._queue.put(('close', self._plan_id, None))
+            self._plan_id = self._close_at = None
 
     def write(self, topic: str, msg, stamp: float) -> None:
         """Queue ``msg`` for the current flight; ``stamp`` [s] becomes its log time."""
         if not self.enabled or self._plan_id is None:
+            return
+        self.poll()
+        if self._plan_id is None:
             return
         self._queue.put(('msg', topic, type_name(msg), serialize_message(msg),
                          int(stamp * 1e9), time.time_ns()))

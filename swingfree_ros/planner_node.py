@@ -60,6 +60,7 @@ PARAMETERS = {
     'mocap_timeout': (0.1, 'mocap older than this is stale: no plan from it [s]'),
     'velocity_window': (0.05, 'history used to estimate velocities and swing rates [s]'),
     'log_dir': ('', 'directory for one MCAP flight log per plan; empty: no logging'),
+    'log_after_arrival': (3.0, 'keep recording a flight this long after arrival [s]'),
 }
 
 
@@ -74,6 +75,7 @@ class PlannerNode(Node):
         self.max_duration = float(p['max_duration'])
         self.arrival_radius = float(p['arrival_radius'])
         self.mocap_timeout = float(p['mocap_timeout'])
+        self.log_after_arrival = float(p['log_after_arrival'])
         self.load = LoadParams(cable_length=float(p['cable_length']))
         self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
         psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
@@ -93,15 +95,21 @@ class PlannerNode(Node):
                                     'version': __version__},
             logger=self.get_logger())
 
-        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle_pose,
-                                 qos_profile_sensor_data)
-        self.create_subscription(PoseStamped, 'load/pose', self._on_load_pose,
-                                 qos_profile_sensor_data)
+        subs = [self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle_pose,
+                                         qos_profile_sensor_data),
+                self.create_subscription(PoseStamped, 'load/pose', self._on_load_pose,
+                                         qos_profile_sensor_data)]
         self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
         self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
         self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
+        # Logs carry the resolved names, as `ros2 bag record` writes them ('/quad1/setpoint').
+        self.topics = {'vehicle/pose': subs[0].topic_name, 'load/pose': subs[1].topic_name,
+                       'setpoint': self.setpoint_pub.topic_name,
+                       'planned_path': self.path_pub.topic_name,
+                       'predicted_load_path': self.load_path_pub.topic_name,
+                       'status': self.status_pub.topic_name}
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines: a plan being computed in the
         # service callback cannot hold it back, and a late tick never shifts the next one.
@@ -131,7 +139,7 @@ class PlannerNode(Node):
             if ok and body == 'vehicle':
                 self.supervisor.set_hold_if_unset(position)
         if ok:
-            self.recorder.write(f'{body}/pose', msg, stamp)
+            self.recorder.write(self.topics[f'{body}/pose'], msg, stamp)
 
     def _on_vehicle_pose(self, msg: PoseStamped) -> None:
         self._on_pose(msg, 'vehicle')
@@ -149,22 +157,27 @@ class PlannerNode(Node):
             msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
                                 sp.time_from_start)
             self.setpoint_pub.publish(msg)
-            self.recorder.write('setpoint', msg, now)
+            self.recorder.write(self.topics['setpoint'], msg, now)
         for event in events:
             self._publish_status(event)
 
     def _on_heartbeat(self) -> None:
+        self.recorder.poll()
         with self.lock:
             state = {'state': self.supervisor.state, 'plan_id': self.supervisor.plan_id,
                      'reason': self.supervisor.reason, 'stamp': round(self.now(), 6),
-                     'heartbeat': True, 'mocap_age_s': _finite(self.estimator.age(self.now()))}
+                     'heartbeat': True, 'mocap_age_s': _finite(self.estimator.age(self.now())),
+                     'logging': self.recorder.error or ('on' if self.recorder.enabled
+                                                        else 'off')}
         self._publish_status(state)
 
     def _publish_status(self, status: dict) -> None:
         msg = String(data=json.dumps(status))
         self.status_pub.publish(msg)
-        self.recorder.write('status', msg, self.now())
-        if status.get('state') == 'arrived' or status.get('state') == 'aborted':
+        self.recorder.write(self.topics['status'], msg, self.now())
+        if status.get('state') == 'arrived' and not status.get('heartbeat'):
+            self.recorder.finish_flight(status.get('plan_id'), self.log_after_arrival)
+        elif status.get('state') == 'aborted':
             self.recorder.finish_flight(status.get('plan_id'))
 
     # Planning -----------------------------------------------------------------------------
@@ -194,8 +207,8 @@ class PlannerNode(Node):
             self.recorder.start_flight(plan_id, t0)
             self.path_pub.publish(path)
             self.load_path_pub.publish(load_path)
-            self.recorder.write('planned_path', path, t0)
-            self.recorder.write('predicted_load_path', load_path, t0)
+            self.recorder.write(self.topics['planned_path'], path, t0)
+            self.recorder.write(self.topics['predicted_load_path'], load_path, t0)
             for event in events:
                 self._publish_status(event)
             self.get_logger().info(f'plan {plan_id}: {plan.summary()}')

@@ -1,0 +1,193 @@
+"""Baselines of the same duration as a learned trajectory: cubic, dynamic programming, and
+input shaping (ZV, ZVD).
+
+Each baseline is a :class:`Controller`: ``action(k, state)`` gives the acceleration [m/s^2]
+for step ``k`` (0-based) from the state relative to the goal, so every method runs on the
+same simulators through :func:`execute`. Cubic and shaped trajectories are open loop
+(feed-forward accelerations); the DP baseline is the optimal time-varying feedback of its
+finite-horizon problem. World frame ENU; states relative to the goal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import TAU, LoadParams, PaperModel
+
+__all__ = ['Controller', 'OpenLoop', 'cubic', 'minimum_jerk', 'shaped', 'DPCost', 'dp_lqr',
+           'execute', 'zv_shaper', 'zvd_shaper', 'linearize']
+
+ACCEL_LIMIT = 3.0
+
+
+class Controller:
+    """Produces one acceleration per step."""
+
+    steps: int
+
+    def action(self, k: int, state: np.ndarray) -> np.ndarray:  # pragma: no cover
+        raise NotImplementedError
+
+
+@dataclass
+class OpenLoop(Controller):
+    """A fixed acceleration sequence (steps, 3), replayed whatever the state."""
+
+    accelerations: np.ndarray
+    name: str = 'open loop'
+
+    @property
+    def steps(self) -> int:
+        return len(self.accelerations)
+
+    def action(self, k: int, state: np.ndarray) -> np.ndarray:
+        return self.accelerations[k]
+
+
+def _step_averages(acc_fn, duration: float, tau: float) -> np.ndarray:
+    """Mean of a continuous acceleration profile over each step (Simpson's rule), (n, 3)."""
+    n = int(round(duration / tau))
+    t0 = np.arange(n) * tau
+    return (acc_fn(t0) + 4.0 * acc_fn(t0 + tau / 2) + acc_fn(t0 + tau)) / 6.0
+
+
+def cubic(start: np.ndarray, duration: float, tau: float = TAU) -> OpenLoop:
+    """Cubic from ``start`` (10,) to rest at the goal in ``duration`` [s].
+
+    Hermite form ``p(s) = p0 (2s^3 - 3s^2 + 1) + T v0 (s^3 - 2s^2 + s)``, ``s = t / T``: the
+    rest-to-rest cubic ``p0 (1 - 3s^2 + 2s^3)`` when the start velocity is zero.
+    """
+    p0 = np.asarray(start, float)[:3]
+    v0 = np.asarray(start, float)[3:6]
+
+    def acc(t):
+        s = np.clip(t / duration, 0.0, 1.0)[:, None]
+        return (p0 * (12.0 * s - 6.0) + duration * v0 * (6.0 * s - 4.0)) / duration**2
+
+    return OpenLoop(_step_averages(acc, duration, tau), 'cubic')
+
+
+def minimum_jerk(start: np.ndarray, duration: float, tau: float = TAU) -> OpenLoop:
+    """Rest-to-rest quintic (minimum jerk) from ``start`` to the goal in ``duration`` [s]."""
+    return OpenLoop(_step_averages(_min_jerk_acc(np.asarray(start, float)[:3], duration),
+                                   duration, tau), 'minimum jerk')
+
+
+def _min_jerk_acc(p0: np.ndarray, duration: float):
+    def acc(t):
+        s = np.clip(t / duration, 0.0, 1.0)[:, None]
+        inside = ((t >= 0) & (t <= duration))[:, None]
+        return np.where(inside, -p0 * (60 * s - 180 * s**2 + 120 * s**3) / duration**2, 0.0)
+    return acc
+
+
+def zv_shaper(load: LoadParams = LoadParams()) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-vibration shaper for the undamped pendulum: amplitudes (2,) and times (2,) [s]."""
+    half_period = math.pi / math.sqrt(load.gravity / load.cable_length)
+    return np.array([0.5, 0.5]), np.array([0.0, half_period])
+
+
+def zvd_shaper(load: LoadParams = LoadParams()) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-vibration-derivative shaper: amplitudes (3,) and times (3,) [s]."""
+    half_period = math.pi / math.sqrt(load.gravity / load.cable_length)
+    return np.array([0.25, 0.5, 0.25]), np.array([0.0, half_period, 2 * half_period])
+
+
+def shaped(start: np.ndarray, duration: float, shaper: tuple[np.ndarray, np.ndarray],
+           tau: float = TAU, name: str = 'shaped') -> OpenLoop:
+    """A minimum-jerk trajectory convolved with ``shaper``, lasting ``duration`` in total.
+
+    The unshaped reference lasts ``duration - shaper length``. Raises ValueError if that is
+    not positive or if the shaped acceleration would exceed the action limit of 3 m/s^2.
+    """
+    amplitudes, times = shaper
+    base = duration - times[-1]
+    if base <= 0:
+        raise ValueError(f'{name}: duration {duration:.2f} s is shorter than the shaper '
+                         f'({times[-1]:.2f} s)')
+    ref = _min_jerk_acc(np.asarray(start, float)[:3], base)
+
+    def acc(t):
+        return sum(a * ref(t - ti) for a, ti in zip(amplitudes, times))
+
+    accelerations = _step_averages(acc, duration, tau)
+    if np.max(np.abs(accelerations)) > ACCEL_LIMIT + 1e-9:
+        raise ValueError(f'{name}: peak acceleration {np.max(np.abs(accelerations)):.2f} '
+                         f'm/s^2 exceeds {ACCEL_LIMIT} m/s^2')
+    return OpenLoop(accelerations, name)
+
+
+def linearize(model: PaperModel) -> tuple[np.ndarray, np.ndarray]:
+    """``A`` (10, 10) and ``B`` (10, 3) of the model about hover at the goal (exact for B)."""
+    zero = np.zeros(10)
+    base = model.step(zero, np.zeros(3))
+    eps = 1e-6
+    A = np.stack([(model.step(zero + eps * e, np.zeros(3)) - base) / eps
+                  for e in np.eye(10)], axis=-1)
+    B = np.stack([model.step(zero, e) - base for e in np.eye(3)], axis=-1)
+    return A, B
+
+
+@dataclass(frozen=True)
+class DPCost:
+    """Quadratic stage cost of the DP baseline (after Palunko et al. 2012).
+
+    ``sum_k  w_swing |eta|^2 + w_rate |eta_dot|^2 + w_speed |v|^2 + w_accel |a|^2`` over the
+    horizon, plus a terminal cost ``w_terminal |x_N|^2`` on the whole state that stands for
+    the terminal constraint "at the goal, at rest, no swing" (it is 1e6 times the stage
+    weights). Units: rad, rad/s, m/s, m/s^2.
+    """
+
+    w_swing: float = 50.0
+    w_rate: float = 5.0
+    w_speed: float = 0.1
+    w_accel: float = 1.0
+    w_terminal: float = 1e6
+
+
+@dataclass
+class _LQRPolicy(Controller):
+    gains: np.ndarray  # (steps, 3, 10)
+    name: str = 'DP'
+
+    @property
+    def steps(self) -> int:
+        return len(self.gains)
+
+    def action(self, k: int, state: np.ndarray) -> np.ndarray:
+        return np.clip(-self.gains[k] @ state, -ACCEL_LIMIT, ACCEL_LIMIT)
+
+
+def dp_lqr(duration: float, model: PaperModel | None = None, cost: DPCost = DPCost()
+           ) -> Controller:
+    """Finite-horizon DP on the linearized paper model: the backward Riccati recursion, which
+    is the exact DP for linear dynamics and quadratic cost. Returns the time-varying
+    feedback ``a_k = -K_k x_k`` (clipped to the action limits)."""
+    model = model or PaperModel()
+    A, B = linearize(model)
+    steps = int(round(duration / model.tau))
+    Q = np.diag([0.0] * 3 + [cost.w_speed] * 3 + [cost.w_swing] * 2 + [cost.w_rate] * 2)
+    R = cost.w_accel * np.eye(3)
+    P = cost.w_terminal * np.eye(10)
+    gains = np.empty((steps, 3, 10))
+    for k in reversed(range(steps)):
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+        gains[k] = K
+        P = Q + A.T @ P @ (A - B @ K)
+        P = 0.5 * (P + P.T)
+    return _LQRPolicy(gains)
+
+
+def execute(controller: Controller, simulator, start: np.ndarray) -> tuple[np.ndarray,
+                                                                            np.ndarray]:
+    """Run ``controller`` for its steps from ``start`` (10,); states (n+1, 10), actions (n, 3)."""
+    states = [np.asarray(start, float)]
+    actions = []
+    for k in range(controller.steps):
+        a = np.asarray(controller.action(k, states[-1]), float)
+        actions.append(a)
+        states.append(simulator.step(states[-1], a))
+    return np.array(states), np.array(actions).reshape(-1, 3)

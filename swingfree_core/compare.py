@@ -1,0 +1,178 @@
+"""``swingfree compare``: how the load really swung against what the plan predicted (Fig. 9).
+
+From one flight of a log:
+
+* **flown**: load angles from the logged vehicle and load poses (vehicle interpolated at each
+  load stamp), from the plan's start to the end of the log or 3 s after the plan's end;
+* **predicted**: load angles from the logged planned path and predicted load path; its
+  residual swing is simulated by holding position on the paper model from the plan's end;
+* **cubic** and **DP** baselines of the plan's duration from the plan's start state,
+  simulated on the paper model.
+
+Times are seconds from the plan's start; swing is ``|eta|`` in degrees.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .baselines import cubic, dp_lqr, execute
+from .evaluation import HOLD_S, hold
+from .flightlog import FlightLog, LogError
+from .metrics import ArrivalRule
+from .model import LoadParams, PaperModel, swing_angles_from_positions
+
+__all__ = ['FlightComparison', 'compare_flight']
+
+
+@dataclass
+class Series:
+    """A trajectory to plot: times (n,) [s], vehicle positions (n, 3) [m], angles (n, 2)."""
+
+    t: np.ndarray
+    position: np.ndarray
+    eta: np.ndarray
+
+    @property
+    def swing_deg(self) -> np.ndarray:
+        return np.degrees(np.linalg.norm(self.eta, axis=1))
+
+
+@dataclass
+class FlightComparison:
+    summary: dict
+    series: dict  # name -> Series
+    goal: np.ndarray
+    notes: list
+
+
+def _round(x):
+    return None if x is None or not np.isfinite(x) else round(float(x), 4)
+
+
+def _window_max(series: Series, t0: float, t1: float):
+    mask = (series.t >= t0) & (series.t <= t1)
+    return float(np.max(series.swing_deg[mask])) if mask.any() else None
+
+
+def _flown_series(log: FlightLog, t_start: float) -> Series | None:
+    if len(log.vehicle) < 2 or len(log.load) < 1:
+        return None
+    tv, pv = log.vehicle[:, 0], log.vehicle[:, 1:]
+    tl, pl = log.load[:, 0], log.load[:, 1:]
+    inside = (tl >= tv[0]) & (tl <= tv[-1])
+    tl, pl = tl[inside], pl[inside]
+    pv_at = np.stack([np.interp(tl, tv, pv[:, k]) for k in range(3)], axis=-1)
+    return Series(tl - t_start, pv_at, swing_angles_from_positions(pv_at, pl))
+
+
+def _flown_arrival(flown: Series, goal: np.ndarray, rule: ArrivalRule) -> float | None:
+    """First time the measured vehicle is within the arrival radius and slower than the
+    rule's speed (velocity by central differences over a 5-sample moving average). The load is
+    left out: what it does after arrival is the residual swing, reported on its own."""
+    if len(flown.t) < 7:
+        return None
+    kernel = np.ones(5) / 5.0
+
+    def smooth(x):
+        return np.stack([np.convolve(x[:, k], kernel, mode='same') for k in range(x.shape[1])],
+                        axis=-1)
+
+    p = flown.position - goal
+    v = np.gradient(smooth(flown.position), flown.t, axis=0)
+    eta_dot = np.gradient(smooth(flown.eta), flown.t, axis=0)
+    states = np.concatenate([p, v, flown.eta, eta_dot], axis=1)
+    ok = rule.arrived(states)
+    ok[:3] = ok[-3:] = False  # edges of the moving average
+    idx = np.flatnonzero(ok & (flown.t > 0))
+    return float(flown.t[idx[0]]) if idx.size else None
+
+
+def _rates(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Time derivative, second-order accurate at the ends too (a start at rest stays at
+    rest: the first step of a plan moves by ``a tau^2 / 2`` only)."""
+    if len(t) < 3:
+        return np.zeros_like(x)
+    return np.gradient(x, t, axis=0, edge_order=2)
+
+
+def compare_flight(log: FlightLog, plan_index: int = -1,
+                   load: LoadParams | None = None) -> FlightComparison:
+    """Compare one planned flight of ``log`` (default: the last) with what was flown."""
+    if not log.paths:
+        raise LogError(f'{log.source}: no flight in this log (no planned_path message)')
+    notes = list(log.problems)
+    cable = float(log.metadata.get('cable_length', 0.62)) if load is None else load.cable_length
+    load = load or LoadParams(cable_length=cable)
+    t_start, path_t, path_p = log.paths[plan_index]
+    goal = path_p[-1]
+    duration = float(path_t[-1] - path_t[0])
+    rel_t = path_t - t_start
+    tau = float(np.median(np.diff(path_t))) if len(path_t) > 1 else 0.02
+    model = PaperModel(load, tau=tau)
+
+    # Predicted: the plan's vehicle path and its predicted load path.
+    load_paths = [lp for lp in log.load_paths if abs(lp[0] - t_start) < 1e-6]
+    if load_paths and len(load_paths[-1][2]) == len(path_p):
+        eta_pred = swing_angles_from_positions(path_p, load_paths[-1][2])
+    else:
+        notes.append('no predicted_load_path for this plan: predicted swing unknown')
+        eta_pred = np.zeros((len(path_p), 2))
+    predicted = Series(rel_t, path_p, eta_pred)
+    v_pred, rate_pred = _rates(path_t, path_p), _rates(path_t, eta_pred)
+    start = np.concatenate([path_p[0] - goal, v_pred[0], eta_pred[0], rate_pred[0]])
+    end = np.concatenate([path_p[-1] - goal, v_pred[-1], eta_pred[-1], rate_pred[-1]])
+    pred_hold = hold(model, end[None])[:, 0]
+
+    series = {'predicted': predicted}
+    summary = {'source': log.source, 'plan_start': t_start, 'plan_duration_s': round(duration, 3),
+               'goal': [round(float(x), 4) for x in goal], 'truncated': log.truncated,
+               'predicted': {'max_swing_deg': _round(np.max(predicted.swing_deg)),
+                             'residual_swing_deg': _round(np.max(np.degrees(np.linalg.norm(
+                                 pred_hold[:, 6:8], axis=1)))),
+                             'arrival_time_s': _round(duration)}}
+
+    flown = _flown_series(log, t_start)
+    rule = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    vehicle_rule = ArrivalRule(rule.radius, rule.speed, swing_deg=180.0)
+    if flown is None:
+        notes.append('no vehicle/load poses: nothing flown to compare')
+        summary['flown'] = {'max_swing_deg': None, 'residual_swing_deg': None,
+                            'arrival_time_s': None}
+        summary['swing_rms_error_deg'] = summary['swing_correlation'] = None
+    else:
+        series['flown'] = flown
+        residual = _window_max(flown, duration, duration + HOLD_S)
+        if flown.t[-1] < duration + HOLD_S:
+            notes.append(f'log ends {max(flown.t[-1] - duration, 0):.2f} s after the plan: '
+                         'residual swing over that much only')
+        summary['flown'] = {'max_swing_deg': _round(_window_max(flown, 0.0, duration)),
+                            'residual_swing_deg': _round(residual),
+                            'arrival_time_s': _round(_flown_arrival(flown, goal, vehicle_rule))}
+        inside = (rel_t >= flown.t[0]) & (rel_t <= flown.t[-1])
+        if inside.sum() >= 3:
+            flown_at = np.interp(rel_t[inside], flown.t, flown.swing_deg)
+            pred = predicted.swing_deg[inside]
+            summary['swing_rms_error_deg'] = _round(np.sqrt(np.mean((flown_at - pred) ** 2)))
+            corr = np.corrcoef(flown_at, pred)[0, 1] if np.std(flown_at) > 0 and \
+                np.std(pred) > 0 else float('nan')
+            summary['swing_correlation'] = _round(corr)
+        else:
+            notes.append('the poses do not overlap the plan: no error or correlation')
+            summary['swing_rms_error_deg'] = summary['swing_correlation'] = None
+
+    for name, controller in (('cubic', cubic(start, duration, tau)),
+                             ('dp', dp_lqr(duration, model))):
+        states, _ = execute(controller, model, start)
+        held = hold(model, states[-1][None])[:, 0]
+        t = np.arange(len(states)) * tau
+        series[name] = Series(t, states[:, :3] + goal, states[:, 6:8])
+        summary[name] = {
+            'max_swing_deg': _round(np.max(np.degrees(np.linalg.norm(states[:, 6:8], axis=1)))),
+            'residual_swing_deg': _round(np.max(np.degrees(np.linalg.norm(held[:, 6:8],
+                                                                          axis=1)))),
+            'arrival_time_s': _round(duration) if rule.arrived(states[-1]) else None}
+    summary['notes'] = notes
+    return FlightComparison(summary, series, goal, notes)

@@ -1,0 +1,194 @@
+"""The paper's experiments (Section IV): Table II, the baselines of Fig. 6, the trajectories of
+Fig. 5 and a multi-waypoint mission, each as data a test or a report can check.
+
+Residual swing, what makes a trajectory swing-free: after arrival (or, for a baseline, after
+its last step) the vehicle holds its position for ``HOLD_S`` seconds under a stiff PD hold,
+``a = -12 p - 7 v`` (clipped to 3 m/s^2, the simulated autopilot's gains), and the largest
+swing in that window is reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .baselines import ACCEL_LIMIT, cubic, dp_lqr, execute, shaped, zv_shaper, zvd_shaper
+from .metrics import ArrivalRule, swing_deg
+from .model import LoadParams, NoisyModel, PaperModel, PendulumModel, make_state
+from .planning import FINE_GRID, GreedyPlanner, rollout
+from .value import PsiBatch, ValueFunction
+
+__all__ = ['START_SETS', 'SIMULATORS', 'HOLD_S', 'hold', 'table2', 'summarize',
+           'compare_baselines', 'trajectories', 'mission']
+
+HOLD_S = 3.0
+START_SETS = ('(-2,-2,1)', '(-20,-20,15)', '[4,5]^3', '[-1,1]^3')
+SIMULATORS = ('paper', 'noisy', 'pendulum')
+HOLD_KP, HOLD_KD = 12.0, 7.0
+
+
+def make_simulator(name: str, load: LoadParams, seed: int):
+    if name == 'paper':
+        return PaperModel(load)
+    if name == 'noisy':
+        return NoisyModel(PaperModel(load), 0.05, seed)
+    return PendulumModel(load)
+
+
+def start_states(start_set: str, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n, 10) start states of a start set, at rest; random sets draw one per trial."""
+    if start_set == '(-2,-2,1)':
+        positions = np.tile([-2.0, -2.0, 1.0], (n, 1))
+    elif start_set == '(-20,-20,15)':
+        positions = np.tile([-20.0, -20.0, 15.0], (n, 1))
+    elif start_set == '[4,5]^3':
+        positions = rng.uniform(4.0, 5.0, (n, 3))
+    elif start_set == '[-1,1]^3':
+        positions = rng.uniform(-1.0, 1.0, (n, 3))
+    else:
+        raise ValueError(f'unknown start set {start_set!r}; choose from {START_SETS}')
+    return np.array([make_state(p) for p in positions])
+
+
+def hold(simulator, states: np.ndarray, seconds: float = HOLD_S) -> np.ndarray:
+    """States (k + 1, N, 10) while the vehicles (N, 10) hold their positions."""
+    out = [np.atleast_2d(states)]
+    for _ in range(int(round(seconds / simulator.tau))):
+        s = out[-1]
+        a = np.clip(-HOLD_KP * s[:, :3] - HOLD_KD * s[:, 3:6], -ACCEL_LIMIT, ACCEL_LIMIT)
+        out.append(simulator.step(s, a))
+    return np.array(out)
+
+
+def _mean_std(values: np.ndarray) -> dict:
+    values = np.asarray(values, float)
+    if values.size == 0:
+        return {'mean': None, 'std': None}
+    return {'mean': float(np.mean(values)), 'std': float(np.std(values))}
+
+
+def summarize(reached, arrival_time, final_distance, final_swing, max_swing,
+              residual_swing) -> dict:
+    """Row statistics: reached percentage, then mean/std over the trajectories that arrived."""
+    reached = np.asarray(reached, bool)
+    pick = {k: np.asarray(v, float)[reached] for k, v in dict(
+        arrival_time_s=arrival_time, final_distance_m=final_distance,
+        final_swing_deg=final_swing, max_swing_deg=max_swing,
+        residual_swing_deg=residual_swing).items()}
+    row = {'trials': int(reached.size), 'reached_pct': float(100.0 * reached.mean())}
+    row.update({k: _mean_std(v) for k, v in pick.items()})
+    return row
+
+
+def _masked_max_swing(states: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    sw = swing_deg(states)
+    t = np.arange(len(sw))[:, None]
+    return np.max(np.where(t <= steps[None, :], sw, 0.0), axis=0)
+
+
+def table2(psi_trials: np.ndarray, seed: int = 0, load: LoadParams = LoadParams(),
+           start_sets=START_SETS, simulators=SIMULATORS, progress=None) -> list[dict]:
+    """Rows of Table II: one per start set and simulator, each trial with its own psi."""
+    psi_trials = np.asarray(psi_trials, float)
+    n = len(psi_trials)
+    planner = GreedyPlanner(PsiBatch(psi_trials), FINE_GRID, PaperModel(load))
+    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    rows = []
+    for i, start_set in enumerate(start_sets):
+        starts = start_states(start_set, n, np.random.default_rng([seed, i]))
+        for j, sim_name in enumerate(simulators):
+            sim = make_simulator(sim_name, load, seed=seed * 1000 + 10 * i + j)
+            result = rollout(planner, sim, starts, 15.0, arrival)
+            final = result.final_states()
+            held = hold(sim, final)
+            row = {'start_set': start_set, 'simulator': sim_name}
+            row.update(summarize(
+                result.reached, result.arrival_time, np.linalg.norm(final[:, :3], axis=1),
+                swing_deg(final), _masked_max_swing(result.states, result.steps),
+                np.max(swing_deg(held), axis=0)))
+            rows.append(row)
+            if progress is not None:
+                progress(1)
+    return rows
+
+
+@dataclass
+class MethodRun:
+    """One method's trajectory and its hold: states (n+1, 10), actions (n, 3), hold states."""
+
+    name: str
+    states: np.ndarray
+    actions: np.ndarray
+    held: np.ndarray
+    reached: bool
+
+    def metrics(self, tau: float) -> dict:
+        final = self.states[-1]
+        return {'method': self.name, 'reached': bool(self.reached),
+                'duration_s': round(len(self.actions) * tau, 3),
+                'final_distance_m': float(np.linalg.norm(final[:3])),
+                'final_swing_deg': float(swing_deg(final)),
+                'max_swing_deg': float(np.max(swing_deg(self.states))),
+                'residual_swing_deg': float(np.max(swing_deg(self.held))),
+                'max_speed_m_s': float(np.max(np.linalg.norm(self.states[:, 3:6], axis=1)))}
+
+
+def compare_baselines(psi, start: np.ndarray, simulator_name: str = 'paper',
+                      load: LoadParams = LoadParams(), seed: int = 0) -> list[MethodRun]:
+    """The learned trajectory from ``start`` and cubic, DP, ZV and ZVD of the same duration."""
+    sim = make_simulator(simulator_name, load, seed)
+    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
+    result = rollout(planner, sim, start[None], 15.0, arrival)
+    states, actions = result.trajectory(0)
+    duration = len(actions) * sim.tau
+    runs = [MethodRun('AVI (learned)', states, actions, hold(sim, states[-1])[:, 0],
+                      bool(result.reached[0]))]
+    controllers = [cubic(start, duration), dp_lqr(duration, PaperModel(load))]
+    for name, shaper in (('ZV', zv_shaper(load)), ('ZVD', zvd_shaper(load))):
+        controllers.append(shaped(start, duration, shaper, name=name))
+    for controller in controllers:
+        s, a = execute(controller, sim, start)
+        runs.append(MethodRun(getattr(controller, 'name', 'baseline'), s, a,
+                              hold(sim, s[-1])[:, 0], bool(arrival.arrived(s[-1]))))
+    return runs
+
+
+def trajectories(psi_trials: np.ndarray, start=(-2.0, -2.0, 1.0),
+                 load: LoadParams = LoadParams()):
+    """The learned trajectory of every trial from ``start`` on the paper model (Fig. 5)."""
+    planner = GreedyPlanner(PsiBatch(psi_trials), FINE_GRID, PaperModel(load))
+    starts = np.repeat(make_state(start)[None], len(psi_trials), axis=0)
+    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    return rollout(planner, PaperModel(load), starts, 15.0, arrival)
+
+
+def mission(psi, waypoints: np.ndarray, start_position, simulator_name: str = 'paper',
+            load: LoadParams = LoadParams(), seed: int = 0) -> list[dict]:
+    """Fly the segments in turn, each from the previous segment's end state (swing
+    included); per-segment metrics plus the segment's states in the world frame."""
+    sim = make_simulator(simulator_name, load, seed)
+    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
+    state = make_state(start_position)
+    segments = []
+    for k, goal in enumerate(np.asarray(waypoints, float)):
+        relative = state.copy()
+        relative[:3] -= goal
+        result = rollout(planner, sim, relative[None], 15.0, arrival)
+        states, _ = result.trajectory(0)
+        held = hold(sim, states[-1])[:, 0]
+        world = states.copy()
+        world[:, :3] += goal
+        segments.append({
+            'segment': k + 1, 'goal': goal.tolist(), 'reached': bool(result.reached[0]),
+            'arrival_time_s': float(result.arrival_time[0]),
+            'final_distance_m': float(np.linalg.norm(states[-1, :3])),
+            'start_swing_deg': float(swing_deg(states[0])),
+            'final_swing_deg': float(swing_deg(states[-1])),
+            'max_swing_deg': float(np.max(swing_deg(states))),
+            'residual_swing_deg': float(np.max(swing_deg(held))),
+            'states': world})
+        state = world[-1]
+    return segments

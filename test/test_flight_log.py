@@ -1,0 +1,277 @@
+"""Flight logs: real MCAP written by the node, read back by rosbags, crash recovery, replay."""
+
+import json
+import math
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from mcap.reader import make_reader
+from ros_harness import BIN, NodeProcess, Probe
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from swingfree_core.compare import compare_flight
+from swingfree_core.flightlog import LogError, read_flight_log
+
+TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
+          'status'}
+
+
+@pytest.fixture(scope='module')
+def ros():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wait_log=True):
+    """One flight from (-1, -1, 1); returns the probe's statuses and the log files."""
+    logs = tmp / 'logs'
+    logs.mkdir(exist_ok=True)
+    sim = NodeProcess('sim_vehicle', ns, sim_params or {}, tmp / 'sim.log')
+    planner = NodeProcess('planner_node', ns, {'log_dir': str(logs), 'log_after_arrival': 1.0,
+                                               **(planner_params or {})}, tmp / 'planner.log')
+    probe = Probe(ns)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        assert len(probe.request(goal).poses) > 0
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+        probe.spin_for(1.5 if wait_log else 0.0)  # the log keeps recording 1 s after arrival
+        statuses = list(probe.statuses)
+    finally:
+        probe.destroy_node()
+        assert planner.stop() == 0, planner.output()
+        sim.stop()
+    return statuses, sorted(logs.glob('*.mcap')), planner
+
+
+@pytest.fixture(scope='module')
+def clean_flight(ros, tmp_path_factory):
+    return fly('/logclean', tmp_path_factory.mktemp('clean'))
+
+
+def test_one_file_per_flight_read_back_by_rosbags(clean_flight):
+    _, files, _ = clean_flight
+    assert len(files) == 1 and files[0].name.endswith('_plan0001.mcap')
+    counts = {}
+    with AnyReader([files[0]]) as reader:
+        for conn in reader.connections:
+            counts[conn.topic] = conn.msgcount
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for conn, _, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic.endswith('planned_path'):
+                assert msg.header.frame_id == 'world' and len(msg.poses) > 100
+    assert {t.split('/', 2)[-1] for t in counts} == TOPICS
+    assert all(t.startswith('/logclean/') for t in counts)  # resolved names, like rosbag2
+    assert types['/logclean/vehicle/pose'] == 'geometry_msgs/msg/PoseStamped'
+    assert types['/logclean/setpoint'] == 'trajectory_msgs/msg/MultiDOFJointTrajectory'
+    # ~100 Hz poses and 50 Hz setpoints over the ~6 s flight plus 1 s after arrival
+    assert counts['/logclean/vehicle/pose'] > 500 and counts['/logclean/setpoint'] > 250
+    with open(files[0], 'rb') as fh:
+        reader = make_reader(fh)
+        assert reader.get_header().profile == 'ros2'
+        (meta,) = [m for m in reader.iter_metadata() if m.name == 'swingfree']
+    assert len(json.loads(meta.metadata['psi'])) == 4
+    params = json.loads(meta.metadata['parameters'])
+    assert params['frame_id'] == 'world' and float(meta.metadata['cable_length']) == 0.62
+    assert meta.metadata['version']
+
+
+def test_noise_free_flight_agrees_with_the_prediction(clean_flight):
+    _, files, _ = clean_flight
+    result = compare_flight(read_flight_log(files[0])).summary
+    assert result['swing_correlation'] > 0.9
+    assert result['swing_rms_error_deg'] < 2.5
+    assert result['flown']['max_swing_deg'] == pytest.approx(
+        result['predicted']['max_swing_deg'], abs=3.0)
+    assert result['flown']['arrival_time_s'] is not None
+    for key in ('cubic', 'dp'):
+        assert set(result[key]) == {'max_swing_deg', 'residual_swing_deg', 'arrival_time_s'}
+
+
+def test_a_perturbed_flight_moves_the_metrics(ros, tmp_path, clean_flight):
+    _, clean_files, _ = clean_flight
+    _, files, _ = fly('/logpert', tmp_path, sim_params={'noise_std': 0.004, 'latency': 0.04,
+                                                        'dropout': 0.1, 'seed': 3})
+    clean = compare_flight(read_flight_log(clean_files[0])).summary
+    noisy = compare_flight(read_flight_log(files[0])).summary
+    assert noisy['swing_rms_error_deg'] > clean['swing_rms_error_deg']
+    assert noisy['swing_correlation'] < clean['swing_correlation']
+    log = read_flight_log(files[0])
+    assert len(log.vehicle) < 0.95 * len(read_flight_log(clean_files[0]).vehicle)  # dropouts
+
+
+def test_compare_cli_prints_json_and_writes_the_plot(clean_flight, tmp_path):
+    _, files, _ = clean_flight
+    out = subprocess.run([str(BIN / 'swingfree'), 'compare', str(files[0]), '--out',
+                          str(tmp_path), '--json'], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)
+    for key in ('flown', 'predicted', 'cubic', 'dp'):
+        assert {'max_swing_deg', 'residual_swing_deg', 'arrival_time_s'} <= set(result[key])
+    assert 'swing_rms_error_deg' in result and 'swing_correlation' in result
+    assert Path(result['plot']).stat().st_size > 10_000
+
+
+def test_a_rosbag2_directory_with_namespaced_topics_compares_too(clean_flight, tmp_path):
+    """Rewrite our log as a rosbag2 bag (rosbags' own writer, mcap storage) under /quad1."""
+    _, files, _ = clean_flight
+    bag = tmp_path / 'bag'
+    store = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([files[0]]) as reader, Writer(bag, version=8,
+                                                 storage_plugin=StoragePlugin.MCAP) as writer:
+        conns = {}
+        for conn in reader.connections:
+            topic = '/quad1/' + conn.topic.split('/', 2)[-1]
+            conns[conn.id] = writer.add_connection(topic, conn.msgtype, typestore=store)
+        for conn, stamp, raw in reader.messages():
+            writer.write(conns[conn.id], stamp, raw)
+    assert (bag / 'metadata.yaml').is_file()
+    ours = compare_flight(read_flight_log(files[0])).summary
+    theirs = compare_flight(read_flight_log(bag)).summary
+    assert theirs['flown'] == ours['flown'] and theirs['predicted'] == ours['predicted']
+
+
+def test_logs_without_a_flight_or_with_missing_topics_say_so(clean_flight, tmp_path):
+    _, files, _ = clean_flight
+    store = get_typestore(Stores.ROS2_JAZZY)
+    only_poses, no_poses = tmp_path / 'poses', tmp_path / 'paths'
+    with AnyReader([files[0]]) as reader, \
+            Writer(only_poses, version=8, storage_plugin=StoragePlugin.MCAP) as w1, \
+            Writer(no_poses, version=8, storage_plugin=StoragePlugin.MCAP) as w2:
+        conns = {}
+        for conn in reader.connections:
+            target = w1 if conn.topic.endswith('/pose') else w2
+            conns[conn.id] = (target, target.add_connection(conn.topic, conn.msgtype,
+                                                            typestore=store))
+        for conn, stamp, raw in reader.messages():
+            target, c = conns[conn.id]
+            target.write(c, stamp, raw)
+    with pytest.raises(LogError, match='no flight in this log'):
+        compare_flight(read_flight_log(only_poses))
+    partial = compare_flight(read_flight_log(no_poses)).summary
+    assert partial['flown']['max_swing_deg'] is None
+    assert any('no vehicle/pose' in n for n in partial['notes'])
+    assert partial['predicted']['max_swing_deg'] > 5.0
+    with pytest.raises(LogError, match='not an MCAP file'):
+        bad = tmp_path / 'x.mcap'
+        bad.write_bytes(b'not an mcap at all')
+        read_flight_log(bad)
+    proc = subprocess.run([str(BIN / 'swingfree'), 'compare', str(only_poses)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and 'no flight in this log' in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_kill_9_mid_flight_loses_at_most_about_a_second(ros, tmp_path):
+    logs = tmp_path / 'logs'
+    logs.mkdir()
+    sim = NodeProcess('sim_vehicle', '/crash', {}, tmp_path / 'sim.log')
+    planner = NodeProcess('planner_node', '/crash', {'log_dir': str(logs)},
+                          tmp_path / 'planner.log')
+    probe = Probe('/crash')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
+        assert len(probe.request((1.0, 1.0, 1.0)).poses) > 0
+        assert probe.spin_until(lambda: len(probe.vehicle) > 0 and probe.vehicle[-1][1][0]
+                                > -0.2, 10.0)  # well into the flight
+        planner.proc.send_signal(signal.SIGKILL)
+        killed_at = probe.vehicle[-1][0]
+        planner.proc.wait(10)
+    finally:
+        probe.destroy_node()
+        sim.stop()
+    (crashed,) = logs.glob('*.mcap')
+    log = read_flight_log(crashed)
+    assert log.truncated
+    assert killed_at - log.vehicle[-1, 0] < 1.0
+    fixed = tmp_path / 'fixed.mcap'
+    proc = subprocess.run([str(BIN / 'swingfree'), 'recover', str(crashed), '--out', str(fixed)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert 'was truncated' in proc.stdout
+    with AnyReader([fixed]) as reader:  # an independent reader accepts the repaired file
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts['/crash/vehicle/pose'] == len(log.vehicle)
+    assert not read_flight_log(fixed).truncated
+    again = subprocess.run([str(BIN / 'swingfree'), 'recover', str(crashed), '--out',
+                            str(fixed)], capture_output=True, text=True, timeout=60)
+    assert again.returncode == 2 and 'exists' in again.stderr  # never overwrites
+
+
+@pytest.mark.parametrize('log_dir,reason', [('/nonexistent/flights', 'does not exist'),
+                                            ('/sys', 'is not writable')])
+def test_a_bad_log_dir_is_reported_and_flying_goes_on(ros, tmp_path, log_dir, reason):
+    ns = '/nolog' + str(abs(hash(log_dir)) % 1000)
+    sim = NodeProcess('sim_vehicle', ns, {}, tmp_path / 'sim.log')
+    planner = NodeProcess('planner_node', ns, {'log_dir': log_dir}, tmp_path / 'planner.log')
+    probe = Probe(ns)
+    try:
+        assert probe.spin_until(lambda: any(reason in s['reason'] for s in probe.statuses),
+                                20.0), planner.output()
+        assert len(probe.request((0.0, 0.0, 1.0)).poses) > 0
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    finally:
+        probe.destroy_node()
+        planner.stop()
+        sim.stop()
+    assert f"flight logging disabled: log_dir '{log_dir}' {reason}" in planner.output()
+
+
+def _limit_file_size():
+    resource.setrlimit(resource.RLIMIT_FSIZE, (60_000, 60_000))
+
+
+def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
+    """A 60 kB file size limit makes the log's writes fail mid-flight (EFBIG, as ENOSPC)."""
+    logs = tmp_path / 'logs'
+    logs.mkdir()
+    sim = NodeProcess('sim_vehicle', '/full', {}, tmp_path / 'sim.log')
+    args = [str(BIN / 'planner_node'), '--ros-args', '-r', '__ns:=/full', '-p',
+            f'log_dir:={logs}']
+    with open(tmp_path / 'planner.log', 'w') as out:
+        planner = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT,
+                                   preexec_fn=_limit_file_size)
+    probe = Probe('/full')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
+        assert len(probe.request((1.0, 1.0, 1.0)).poses) > 0
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+        assert any('failed' in str(s.get('logging', '')) for s in probe.statuses)
+        flight = [s for s in probe.setpoints if s[5] > 0]
+        periods = np.diff([s[1] for s in flight])
+        assert len(flight) > 250 and periods.max() < 0.1  # the stream never stalled
+    finally:
+        probe.destroy_node()
+        planner.send_signal(signal.SIGINT)
+        planner.wait(10)
+        sim.stop()
+    assert 'flight logging disabled: writing' in (tmp_path / 'planner.log').read_text()
+
+
+def test_an_existing_file_is_never_overwritten(tmp_path):
+    from swingfree_ros.flight_log import _FlightFile, flight_file_name
+    name = flight_file_name(3, time.time())
+    assert name.endswith('Z_plan0003.mcap') and math.isfinite(float(name[9:15]))
+    (tmp_path / name).write_bytes(b'precious')
+    with pytest.raises(FileExistsError):
+        _FlightFile(tmp_path / name, {})
+    assert (tmp_path / name).read_bytes() == b'precious'
+
+
+def test_recover_refuses_garbage(tmp_path):
+    bad = tmp_path / 'bad.mcap'
+    bad.write_bytes(b'\x89MCAP0\r\n')
+    proc = subprocess.run([sys.executable, '-m', 'swingfree_core', 'recover', str(bad), '--out',
+                           str(tmp_path / 'out.mcap')], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2 and 'nothing readable' in proc.stderr
