@@ -14,7 +14,7 @@ $(STAMP): requirements.txt setup.py package.xml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) -m swingfree_core.demo
+	$(PY) -m swingfree_ros.demo
 
 test: $(STAMP)
 	$(PY) -m pytest $(PYTEST_ARGS)

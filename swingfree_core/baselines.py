@@ -18,7 +18,7 @@ import numpy as np
 from .model import TAU, LoadParams, PaperModel
 
 __all__ = ['Controller', 'OpenLoop', 'cubic', 'minimum_jerk', 'shaped', 'DPCost', 'dp_lqr',
-           'execute', 'zv_shaper', 'zvd_shaper', 'linearize']
+           'execute', 'zv_shaper', 'zvd_shaper', 'linearize', 'LinearModel']
 
 ACCEL_LIMIT = 3.0
 
@@ -129,6 +129,42 @@ def linearize(model: PaperModel) -> tuple[np.ndarray, np.ndarray]:
                   for e in np.eye(10)], axis=-1)
     B = np.stack([model.step(zero, e) - base for e in np.eye(3)], axis=-1)
     return A, B
+
+
+class LinearModel:
+    """A linear model ``x' = A x + B a``: by default the paper model linearized about hover
+    at the goal (what the DP baseline plans with)."""
+
+    is_affine = False
+    name = 'linear'
+
+    def __init__(self, model: PaperModel | None = None) -> None:
+        model = model or PaperModel()
+        self.A, self.B = linearize(model)
+        self.load, self.tau = model.load, model.tau
+
+    @classmethod
+    def pendulum(cls, load: LoadParams = LoadParams(), tau: float = TAU) -> 'LinearModel':
+        """The continuous linear pendulum on an accelerating pivot, ``phi'' = (-a_y - g phi)/L``,
+        ``theta'' = (-a_x - g theta)/L``, discretized exactly for a zero-order-hold action
+        (unlike the paper's integrator, it neither adds nor loses energy)."""
+        from scipy.linalg import expm
+        w2 = load.gravity / load.cable_length
+        Ac, Bc = np.zeros((10, 10)), np.zeros((10, 3))
+        Ac[0:3, 3:6] = np.eye(3)
+        Ac[6:8, 8:10] = np.eye(2)
+        Ac[8, 6] = Ac[9, 7] = -w2
+        Bc[3:6, :] = np.eye(3)
+        Bc[8, 1] = Bc[9, 0] = -1.0 / load.cable_length
+        M = np.zeros((13, 13))
+        M[:10, :10], M[:10, 10:] = Ac, Bc
+        E = expm(M * tau)
+        obj = cls.__new__(cls)
+        obj.A, obj.B, obj.load, obj.tau = E[:10, :10], E[:10, 10:], load, tau
+        return obj
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        return np.asarray(states, float) @ self.A.T + np.asarray(actions, float) @ self.B.T
 
 
 @dataclass(frozen=True)

@@ -184,12 +184,27 @@ def _cmd_evaluate(args) -> int:
     return 0
 
 
+def _flight_sources(paths: list[Path]) -> list[Path]:
+    """Each argument is a flight: a .mcap file or a rosbag2 directory (it has metadata.yaml).
+    Any other directory stands for the .mcap flight logs in it."""
+    out = []
+    for path in paths:
+        if path.is_dir() and not (path / 'metadata.yaml').exists():
+            found = sorted(path.glob('*.mcap'))
+            if not found:
+                raise ValueError(f'{path}: no .mcap flight logs in this directory')
+            out += found
+        else:
+            out.append(path)
+    return out
+
+
 def _cmd_compare(args) -> int:
     from .compare import compare_flight
     from .flightlog import read_flight_log
     from .plots import plot_flight_comparison
     results = []
-    for flight in args.flights:
+    for flight in _flight_sources(args.flights):
         comparison = compare_flight(read_flight_log(flight))
         if args.out:
             args.out.mkdir(parents=True, exist_ok=True)
@@ -200,20 +215,25 @@ def _cmd_compare(args) -> int:
     if args.json:
         print(json.dumps(results if len(results) > 1 else results[0]))
         return 0
-    print(f"{'flight':<40} {'':>9} {'max swing':>9} {'residual':>9} {'arrival':>8}")
+    print('swing [deg]: max during the flight / largest in the 3 s after it; arrival [s]')
+    print(f"{'flight':<38} {'flown':>17} {'predicted':>17} {'cubic':>11} {'DP':>11} "
+          f"{'rms err':>7} {'corr':>5}")
+    notes = []
     for s in results:
-        name = Path(s['source']).name
-        for key in ('flown', 'predicted', 'cubic', 'dp'):
-            r = s[key]
-            print(f"{name:<40} {key:>9} {_num(r['max_swing_deg'], 9)} "
-                  f"{_num(r['residual_swing_deg'], 9)} {_num(r['arrival_time_s'], 8)}")
-            name = ''
-        print(f"{'':<40} {'':>9} swing rms error {_num(s['swing_rms_error_deg'], 6)} deg, "
-              f"correlation {_num(s['swing_correlation'], 6)}")
-        for note in s['notes']:
-            print(f"{'':<40} note: {note}")
-        if 'plot' in s:
-            print(f"{'':<40} plot: {s['plot']}")
+        f, p = s['flown'], s['predicted']
+        print(f"{Path(s['source']).name[:38]:<38} "
+              f"{_num(f['max_swing_deg'], 5)}/{_num(f['residual_swing_deg'], 4)} "
+              f"@{_num(f['arrival_time_s'], 5)} "
+              f"{_num(p['max_swing_deg'], 5)}/{_num(p['residual_swing_deg'], 4)} "
+              f"@{_num(p['arrival_time_s'], 5)} "
+              f"{_num(s['cubic']['max_swing_deg'], 5)}/{_num(s['cubic']['residual_swing_deg'], 5)}"
+              f" {_num(s['dp']['max_swing_deg'], 5)}/{_num(s['dp']['residual_swing_deg'], 5)} "
+              f"{_num(s['swing_rms_error_deg'], 7)} {_num(s['swing_correlation'], 5)}")
+        notes += [f"{Path(s['source']).name}: {n}" for n in s['notes']]
+    for note in notes:
+        print(f'note: {note}')
+    if args.out:
+        print(f'plots: {args.out}/*_compare.png')
     return 0
 
 

@@ -69,9 +69,10 @@ def _flown_series(log: FlightLog, t_start: float) -> Series | None:
 
 
 def _flown_arrival(flown: Series, goal: np.ndarray, rule: ArrivalRule) -> float | None:
-    """First time the measured vehicle is within the arrival radius and slower than the
-    rule's speed (velocity by central differences over a 5-sample moving average). The load is
-    left out: what it does after arrival is the residual swing, reported on its own."""
+    """First time the measured vehicle is within the arrival radius, slower than the rule's
+    speed, and stays within the radius to the end of the log (velocity by central differences
+    over a 5-sample moving average). The load is left out: what it does after arrival is the
+    residual swing, reported on its own."""
     if len(flown.t) < 7:
         return None
     kernel = np.ones(5) / 5.0
@@ -86,7 +87,11 @@ def _flown_arrival(flown: Series, goal: np.ndarray, rule: ArrivalRule) -> float 
     states = np.concatenate([p, v, flown.eta, eta_dot], axis=1)
     ok = rule.arrived(states)
     ok[:3] = ok[-3:] = False  # edges of the moving average
-    idx = np.flatnonzero(ok & (flown.t > 0))
+    inside = np.linalg.norm(p, axis=1) <= rule.radius
+    # Arrived: slow inside the radius, and never outside it again in the log.
+    last_out = np.flatnonzero(~inside & (flown.t > 0))
+    after = last_out[-1] + 1 if last_out.size else 0
+    idx = np.flatnonzero(ok & (flown.t > 0) & (np.arange(len(ok)) >= after))
     return float(flown.t[idx[0]]) if idx.size else None
 
 
@@ -145,7 +150,7 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
     else:
         series['flown'] = flown
         residual = _window_max(flown, duration, duration + HOLD_S)
-        if flown.t[-1] < duration + HOLD_S:
+        if flown.t[-1] < duration + HOLD_S - 0.1:
             notes.append(f'log ends {max(flown.t[-1] - duration, 0):.2f} s after the plan: '
                          'residual swing over that much only')
         summary['flown'] = {'max_swing_deg': _round(_window_max(flown, 0.0, duration)),

@@ -2,7 +2,7 @@
 
 The example to copy for a mission script of your own::
 
-    mission --waypoints params/mission_9.yaml [--hold 2.0] [--json]
+    mission --waypoints params/mission_9.yaml [--hold 3.0] [--json]
 
 For each waypoint it calls the service, waits for ``arrived`` on ``status``, watches the load
 for ``--hold`` seconds, and prints one line: flight time, final distance (measured by mocap)
@@ -123,7 +123,7 @@ class MissionClient(Node):
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='mission', description=__doc__.splitlines()[0])
     parser.add_argument('--waypoints', required=True, type=Path, help='mission file (YAML)')
-    parser.add_argument('--hold', type=float, default=2.0,
+    parser.add_argument('--hold', type=float, default=3.0,
                         help='seconds to watch the swing after each arrival')
     parser.add_argument('--json', action='store_true', help='print the results as JSON')
     args, ros_args = parser.parse_known_args(argv)

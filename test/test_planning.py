@@ -44,12 +44,12 @@ def test_from_minus_two_arrives_swing_free_with_every_psi():
 
 
 def test_every_random_start_inside_the_box_arrives():
-    rng = np.random.default_rng(2013)
-    positions = rng.uniform(-1, 1, (100, 3))
-    for k, psi in enumerate(ALL_PSI):
-        starts = np.array([make_state(p) for p in positions])
-        result = fly(starts, np.repeat(psi[None], len(starts), axis=0))
-        assert result.reached.all(), f'psi row {k}: {np.flatnonzero(~result.reached)} did not'
+    positions = np.random.default_rng(2013).uniform(-1, 1, (100, 3))
+    starts = np.array([make_state(p) for p in positions])
+    # Every psi (rows) from every start (columns), all in one vectorized rollout.
+    result = fly(np.tile(starts, (len(ALL_PSI), 1)), np.repeat(ALL_PSI, len(starts), axis=0))
+    missed = np.argwhere(~result.reached.reshape(len(ALL_PSI), len(starts)))
+    assert missed.size == 0, f'(psi row, start) that did not arrive: {missed.tolist()[:10]}'
 
 
 def test_from_far_away_arrives_within_fifteen_seconds():
