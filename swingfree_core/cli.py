@@ -205,7 +205,7 @@ def _cmd_compare(args) -> int:
     from .plots import plot_flight_comparison
     results = []
     for flight in _flight_sources(args.flights):
-        comparison = compare_flight(read_flight_log(flight))
+        comparison = compare_flight(read_flight_log(flight, setpoints=False))
         if args.out:
             args.out.mkdir(parents=True, exist_ok=True)
             png = args.out / f'{flight.stem or flight.name}_compare.png'

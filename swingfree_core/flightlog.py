@@ -9,13 +9,18 @@ namespaced recordings (``/quad1/vehicle/pose``) read the same.
 
 from __future__ import annotations
 
+import io
 import json
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import lz4.frame
 import numpy as np
-from mcap.records import Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
@@ -63,20 +68,83 @@ def mcap_files(path: str | Path) -> list[Path]:
     return [path]
 
 
+@dataclass
+class _Message:
+    """A message record, without the cost of mcap's record classes (logs hold millions)."""
+
+    channel_id: int
+    sequence: int
+    log_time: int
+    publish_time: int
+    data: bytes
+
+
+_MESSAGE_HEAD = struct.Struct('<HIQQ')
+_RECORD_HEAD = struct.Struct('<BQ')
+
+
+def _decompress(chunk: Chunk) -> bytes:
+    if chunk.compression == 'zstd':
+        return zstandard.ZstdDecompressor().decompress(chunk.data,
+                                                       max_output_size=chunk.uncompressed_size)
+    if chunk.compression == 'lz4':
+        return lz4.frame.decompress(chunk.data)
+    if chunk.compression == '':
+        return chunk.data
+    raise LogError(f'unknown chunk compression {chunk.compression!r}')
+
+
+_RECORD_TYPES = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.METADATA: Metadata,
+                 Opcode.CHUNK: Chunk}
+
+
+def _parse(view: memoryview, out: list, top_level: bool = True) -> str | None:
+    """Append the records of ``view`` (a data section or a chunk's content) to ``out``.
+
+    Messages become :class:`_Message`; chunks are opened in place; indexes and statistics are
+    skipped (they can be rebuilt). Returns None at the data section's end, else why it
+    stopped early.
+    """
+    pos, end = 0, len(view)
+    while pos < end:
+        if pos + 9 > end:
+            return f'a record header is cut off at byte {pos}'
+        opcode, length = _RECORD_HEAD.unpack_from(view, pos)
+        body = pos + 9
+        if body + length > end:
+            return f'record of type {opcode} at byte {pos} is cut off'
+        if opcode == Opcode.MESSAGE:
+            out.append(_Message(*_MESSAGE_HEAD.unpack_from(view, body),
+                                view[body + 22:body + length].tobytes()))
+        elif opcode in _RECORD_TYPES:
+            record = _RECORD_TYPES[opcode].read(
+                ReadDataStream(io.BytesIO(view[body:body + length])))
+            if opcode == Opcode.CHUNK:
+                reason = _parse(memoryview(_decompress(record)), out, top_level=False)
+                if reason:
+                    return f'damaged chunk: {reason}'
+            else:
+                out.append(record)
+        elif opcode in (Opcode.DATA_END, Opcode.FOOTER):
+            return None
+        pos = body + length
+    return 'the file ends before its footer' if top_level else None
+
+
 def _records(path: Path, problems: list) -> tuple[list, bool]:
     """All records of one file in order; True if the file ended before its footer."""
-    records = []
-    with open(path, 'rb') as fh:
-        if fh.read(8)[1:5] != b'MCAP':
-            raise LogError(f'{path}: not an MCAP file')
-        fh.seek(0)
-        try:
-            for record in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
-                records.append(record)
-        except Exception as exc:  # noqa: BLE001 - a damaged tail fails in many ways
-            # (struct, zstd, lz4, CRC errors); whatever it is, everything before it is good.
-            problems.append(f'{path.name}: truncated after {len(records)} records ({exc})')
-            return records, True
+    data = path.read_bytes()
+    if data[1:5] != b'MCAP':
+        raise LogError(f'{path}: not an MCAP file')
+    records: list = []
+    try:
+        reason = _parse(memoryview(data)[8:], records)
+    except Exception as exc:  # noqa: BLE001 - a damaged tail fails in many ways
+        # (struct, zstd, lz4 errors); whatever it is, everything before it is good.
+        reason = f'{type(exc).__name__}: {exc}'
+    if reason:
+        problems.append(f'{path.name}: truncated after {len(records)} records ({reason})')
+        return records, True
     return records, False
 
 
@@ -91,35 +159,71 @@ def _topic_key(topic: str) -> str | None:
     return None
 
 
-def read_flight_log(path: str | Path) -> FlightLog:
-    """Read a log (see the module docstring); raises :class:`LogError` if nothing is readable."""
+def read_flight_log(path: str | Path, setpoints: bool = True) -> FlightLog:
+    """Read a log (see the module docstring); raises :class:`LogError` if nothing is readable.
+
+    ``setpoints=False`` skips decoding the setpoint stream (the replay does not need it).
+    """
     log = FlightLog(source=str(path))
-    rows = {key: [] for key in TOPICS}
-    decoders = DecoderFactory()
+    wanted = TOPICS if setpoints else tuple(t for t in TOPICS if t != 'setpoint')
+    raw: dict[str, list[tuple[str, Schema, list]]] = {key: [] for key in TOPICS}
     for file in mcap_files(path):
         records, truncated = _records(file, log.problems)
         log.truncated |= truncated
-        schemas, channels, decode = {}, {}, {}
+        schemas, channels, data = {}, {}, {}
         for record in records:
-            if isinstance(record, Schema):
+            if isinstance(record, _Message):
+                data.setdefault(record.channel_id, []).append(record.data)
+            elif isinstance(record, Schema):
                 schemas[record.id] = record
             elif isinstance(record, Channel):
                 channels[record.id] = record
             elif isinstance(record, Metadata) and record.name == 'swingfree':
                 log.metadata.update({k: _json_or_text(v) for k, v in record.metadata.items()})
-            elif isinstance(record, Message):
-                channel = channels.get(record.channel_id)
-                key = _topic_key(channel.topic) if channel else None
-                if key is None:
+        for cid, messages in data.items():
+            channel = channels.get(cid)
+            key = _topic_key(channel.topic) if channel else None
+            if key in wanted and channel.schema_id in schemas:
+                raw[key].append((channel.message_encoding, schemas[channel.schema_id],
+                                 messages))
+                log.message_count += len(messages)
+    rows = {key: [] for key in TOPICS}
+    factory = DecoderFactory()
+    for key, groups in raw.items():
+        for encoding, schema, messages in groups:
+            if key.endswith('pose') and schema.name == 'geometry_msgs/msg/PoseStamped':
+                fast = _pose_array(messages)
+                if fast is not None:
+                    rows[key].append(fast)
                     continue
-                if record.channel_id not in decode:
-                    schema = schemas[channel.schema_id]
-                    decode[record.channel_id] = decoders.decoder_for(channel.message_encoding,
-                                                                     schema)
-                rows[key].append(decode[record.channel_id](record.data))
-                log.message_count += 1
+            decode = factory.decoder_for(encoding, schema)
+            rows[key].extend(decode(m) for m in messages)
     _fill(log, rows)
     return log
+
+
+def _pose_array(messages: list[bytes]) -> np.ndarray | None:
+    """(n, 4) stamp and position of PoseStamped CDR messages that share one layout (the same
+    frame id length), decoded in one go; None if they do not (then the generic decoder runs).
+
+    Layout after the 4-byte encapsulation header (little-endian CDR): int32 sec, uint32
+    nanosec, uint32 string length, the frame id with its NUL, padding to 8, 7 float64.
+    """
+    if not messages or len({len(m) for m in messages}) != 1:
+        return None
+    buf = np.frombuffer(b''.join(messages), dtype=np.uint8).reshape(len(messages), -1)
+    if np.any(buf[:, 1] != 1):  # not little-endian plain CDR
+        return None
+    strlen = buf[:, 12:16].copy().view('<u4')[:, 0]
+    if np.any(strlen != strlen[0]):
+        return None
+    start = 4 + -(-(12 + int(strlen[0])) // 8) * 8
+    if start + 24 > buf.shape[1]:
+        return None
+    sec = buf[:, 4:8].copy().view('<i4')[:, 0]
+    nsec = buf[:, 8:12].copy().view('<u4')[:, 0]
+    xyz = buf[:, start:start + 24].copy().view('<f8')
+    return np.column_stack([sec + 1e-9 * nsec, xyz])
 
 
 def _json_or_text(value: str):
@@ -130,10 +234,11 @@ def _json_or_text(value: str):
 
 
 def _fill(log: FlightLog, rows: dict) -> None:
-    def poses(msgs):
-        data = [(_stamp(m.header), m.pose.position.x, m.pose.position.y, m.pose.position.z)
-                for m in msgs]
-        arr = np.array(data, float).reshape(-1, 4)
+    def poses(items):
+        parts = [item for item in items if isinstance(item, np.ndarray)]
+        decoded = [(_stamp(m.header), m.pose.position.x, m.pose.position.y, m.pose.position.z)
+                   for m in items if not isinstance(m, np.ndarray)]
+        arr = np.concatenate(parts + [np.array(decoded, float).reshape(-1, 4)])
         return arr[np.argsort(arr[:, 0], kind='stable')] if len(arr) else arr
 
     log.vehicle = poses(rows['vehicle/pose'])
@@ -190,7 +295,7 @@ def recover(source: str | Path, out: str | Path) -> dict:
                 channel_ids[record.id] = writer.register_channel(
                     record.topic, record.message_encoding, schema_ids.get(record.schema_id, 0),
                     dict(record.metadata))
-            elif isinstance(record, Message) and record.channel_id in channel_ids:
+            elif isinstance(record, _Message) and record.channel_id in channel_ids:
                 writer.add_message(channel_ids[record.channel_id], record.log_time,
                                    record.data, record.publish_time, record.sequence)
                 messages += 1

@@ -275,3 +275,16 @@ def test_recover_refuses_garbage(tmp_path):
                            str(tmp_path / 'out.mcap')], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 2 and 'nothing readable' in proc.stderr
+
+
+def test_fast_pose_decoding_matches_rosbags(clean_flight):
+    _, files, _ = clean_flight
+    ours = read_flight_log(files[0])
+    theirs = []
+    with AnyReader([files[0]]) as reader:
+        conns = [c for c in reader.connections if c.topic.endswith('vehicle/pose')]
+        for conn, _, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            theirs.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
+                           m.pose.position.x, m.pose.position.y, m.pose.position.z))
+    np.testing.assert_array_equal(ours.vehicle, np.array(sorted(theirs)))
