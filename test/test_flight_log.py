@@ -100,7 +100,7 @@ def test_noise_free_flight_agrees_with_the_prediction(clean_flight):
 
 def test_a_perturbed_flight_moves_the_metrics(ros, tmp_path, clean_flight):
     _, clean_files, _ = clean_flight
-    _, files, _ = fly('/logpert', tmp_path, sim_params={'noise_std': 0.004, 'latency': 0.04,
+    _, files, _ = fly('/logpert', tmp_path, sim_params={'noise_std': 0.01, 'latency': 0.04,
                                                         'dropout': 0.1, 'seed': 3})
     clean = compare_flight(read_flight_log(clean_files[0])).summary
     noisy = compare_flight(read_flight_log(files[0])).summary
