@@ -25,7 +25,7 @@ import rclpy
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
 from ros_harness import NodeProcess, Probe  # noqa: E402
 
-FLOOR = '''
+FLOOR = """
 import sys, time
 period, seconds, out = 0.02, float(sys.argv[1]), sys.argv[2]
 t0 = time.monotonic(); wakes = []
@@ -38,7 +38,7 @@ while time.monotonic() - t0 < seconds:
         time.sleep(delay)
     wakes.append(time.monotonic())
 open(out, 'w').write('\\n'.join(repr(w) for w in wakes))
-'''
+"""
 
 
 def period_stats(times: np.ndarray, period: float = 0.02) -> dict:

@@ -14,10 +14,11 @@ from std_msgs.msg import String
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from rclpy.serialization import serialize_message  # noqa: E402
+
 from swingfree_core.model import load_offset  # noqa: E402
 from swingfree_ros.conversions import make_path, make_setpoint  # noqa: E402
 from swingfree_ros.flight_log import _FlightFile  # noqa: E402
-from rclpy.serialization import serialize_message  # noqa: E402
 
 
 def pose(t, p):

@@ -175,28 +175,29 @@ def exact_grid_argmax(value: ValueFunction, grid: ActionGrid, model, states: np.
     return idx.astype(np.int64)
 
 
-def _value_of_row(value, n: int):
-    if isinstance(value, PsiBatch):
-        return ValueFunction.unchecked(value.psi[n])
-    return value
-
-
 def brute_force_argmax(value: ValueFunction, grid: ActionGrid, model, states: np.ndarray,
                        chunk_size: int = 1 << 16) -> np.ndarray:
     """Reference maximizer: every grid action stepped through ``model``; indices (N, 3).
 
-    Memory stays at about ``chunk_size * 10 * 8 * 4`` bytes whatever the grid size. Ties go to
-    the first action in C order.
+    Works through (states x actions) blocks of at most ``chunk_size`` pairs, so memory stays
+    at about ``chunk_size * 10 * 8 * 4`` bytes whatever the grid size. Ties go to the first
+    action in C order.
     """
     states = np.atleast_2d(np.asarray(states, float))
-    best_val = np.full(len(states), -np.inf)
-    best_flat = np.zeros(len(states), dtype=np.int64)
+    n = len(states)
+    best_val = np.full(n, -np.inf)
+    best_flat = np.zeros(n, dtype=np.int64)
     offset = 0
     for actions in grid.chunks(chunk_size):
-        for n, s in enumerate(states):
-            vals = _value_of_row(value, n)(model.step(s[None, :], actions))
-            k = int(np.argmax(vals))
-            if vals[k] > best_val[n]:
-                best_val[n], best_flat[n] = vals[k], offset + k
+        block = max(1, chunk_size // len(actions))
+        for lo in range(0, n, block):
+            rows = np.arange(lo, min(lo + block, n))
+            v = value.take(rows) if isinstance(value, PsiBatch) else value
+            vals = v(model.step(states[rows, None, :], actions[None, :, :]))  # (b, actions)
+            k = np.argmax(vals, axis=1)
+            top = vals[np.arange(len(rows)), k]
+            better = top > best_val[rows]
+            best_val[rows[better]] = top[better]
+            best_flat[rows[better]] = offset + k[better]
         offset += len(actions)
     return np.stack(np.unravel_index(best_flat, tuple(grid.counts)), axis=-1).astype(np.int64)

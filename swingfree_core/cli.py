@@ -43,6 +43,7 @@ def _add_train(sub) -> None:
     p.add_argument('--seed', type=int, default=0, help='trial k uses seed + k')
     p.add_argument('--out', required=True, type=Path, help='psi file to write (YAML)')
     p.add_argument('--history', type=Path, help='also write the psi history (.npz)')
+    p.add_argument('--plot', type=Path, help='also plot |psi| over iterations (PNG)')
     p.add_argument('--json', action='store_true', help='print the result as JSON')
 
 
@@ -126,9 +127,13 @@ def _cmd_train(args) -> int:
                         on_trial_done=lambda r: (bar.update(1),
                                                  bar.set_postfix(psi=np.round(r.psi, 0))))
     summary = save_training(args.out, config, results, args)
+    histories = np.stack([r.history for r in results])
     if args.history:
-        np.savez_compressed(args.history, history=np.stack([r.history for r in results]),
+        np.savez_compressed(args.history, history=histories,
                             seeds=np.array([r.seed for r in results]))
+    if args.plot:
+        from .plots import plot_convergence
+        plot_convergence(args.plot, histories, f'AVI {config.name}')
     if args.json:
         print(json.dumps(summary))
     else:

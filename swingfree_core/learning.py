@@ -130,10 +130,11 @@ def _max_next_value(psi: np.ndarray, config: TrainingConfig, model, states: np.n
     if not np.any(psi):
         return np.zeros(len(states))
     value = ValueFunction.unchecked(psi)
-    if psi[0] < 0 or psi[1] < 0:
+    if np.all(psi <= 0) and (psi[0] < 0 or psi[1] < 0):
         idx = exact_grid_argmax(value, config.actions, model, states)
     else:
-        # Without a position or velocity term the quadratic is not strictly concave.
+        # A positive component (plain least squares can give one) or no position and
+        # velocity term: the quadratic is not strictly concave, so enumerate the grid.
         idx = brute_force_argmax(value, config.actions, model, states)
     return value(model.step(states, config.actions.values(idx)))
 

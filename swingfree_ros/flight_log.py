@@ -103,7 +103,9 @@ class FlightRecorder:
         self.flush_period = float(flush_period)
         self.error = ''
         self.files_written: list[Path] = []
-        self.dropped = 0
+        self.queued = 0    # messages handed to the writer thread
+        self.written = 0   # messages in files
+        self.dropped = 0   # messages that reached no file (no file open, or a write failed)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
         self._plan_id: int | None = None
         self._close_at: float | None = None
@@ -118,6 +120,10 @@ class FlightRecorder:
             self._thread = threading.Thread(target=self._run, name='flight-recorder',
                                             daemon=True)
             self._thread.start()
+
+    def stats(self) -> dict:
+        return {'queued': self.queued, 'written': self.written, 'dropped': self.dropped,
+                'files': len(self.files_written), 'backlog': self._queue.qsize()}
 
     @property
     def enabled(self) -> bool:
@@ -156,6 +162,7 @@ class FlightRecorder:
             return
         self._queue.put(('msg', topic, type_name(msg), serialize_message(msg),
                          int(stamp * 1e9), time.time_ns()))
+        self.queued += 1
 
     def close(self) -> None:
         """Finish the open file and stop the thread (idempotent)."""
@@ -189,6 +196,7 @@ class FlightRecorder:
                         current = None
                 elif item is not None and current is not None:
                     current.write(*item[1:])
+                    self.written += 1
                 elif item is not None:
                     self.dropped += 1
                 if current is not None and time.monotonic() - last_flush >= self.flush_period:

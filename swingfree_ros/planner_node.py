@@ -13,11 +13,9 @@ import sys
 import threading
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from std_msgs.msg import String
@@ -36,6 +34,7 @@ from swingfree_core.value import PsiFileError, load_psi_file
 from .conversions import make_path, make_setpoint, pose_position
 from .flight_log import FlightRecorder
 from .params import declare_parameters, default_psi_file
+from .runner import run_node
 from .stream import SetpointStream
 
 __all__ = ['PlannerNode', 'main']
@@ -88,6 +87,7 @@ class PlannerNode(Node):
         self.supervisor = FlightSupervisor()
         self.lock = threading.Lock()
         self.rejected_frames = 0
+        self.poses_received = 0
 
         self.recorder = FlightRecorder(
             p['log_dir'], metadata={'psi': self.value.psi.tolist(), 'psi_file': psi_file,
@@ -139,6 +139,7 @@ class PlannerNode(Node):
             if ok and body == 'vehicle':
                 self.supervisor.set_hold_if_unset(position)
         if ok:
+            self.poses_received += 1
             self.recorder.write(self.topics[f'{body}/pose'], msg, stamp)
 
     def _on_vehicle_pose(self, msg: PoseStamped) -> None:
@@ -168,7 +169,9 @@ class PlannerNode(Node):
                      'reason': self.supervisor.reason, 'stamp': round(self.now(), 6),
                      'heartbeat': True, 'mocap_age_s': _finite(self.estimator.age(self.now())),
                      'logging': self.recorder.error or ('on' if self.recorder.enabled
-                                                        else 'off')}
+                                                        else 'off'),
+                     'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
+                     'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}}
         self._publish_status(state)
 
     def _publish_status(self, status: dict) -> None:
@@ -256,21 +259,7 @@ def _finite(x: float):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PlannerNode()
-    except (PsiFileError, ValueError) as exc:
-        print(f'planner_node: error: {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlannerNode, 'planner_node', args, fatal=(PsiFileError, ValueError))
 
 
 if __name__ == '__main__':

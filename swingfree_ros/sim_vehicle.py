@@ -10,9 +10,7 @@ from __future__ import annotations
 import sys
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -22,6 +20,7 @@ from swingfree_core.vehicle_sim import MocapChannel, TrackingGains, TrackingVehi
 
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
+from .runner import run_node
 
 __all__ = ['SimVehicleNode', 'main']
 
@@ -94,16 +93,7 @@ class SimVehicleNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = SimVehicleNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimVehicleNode, 'sim_vehicle', args, fatal=(ValueError,))
 
 
 if __name__ == '__main__':

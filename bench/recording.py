@@ -1,0 +1,98 @@
+"""Flight recording under load: 2 x 1000 Hz poses and 50 Hz setpoints for --minutes.
+
+The simulated vehicle publishes its mocap at 1000 Hz; the planner flies back and forth
+between two waypoints without pause, logging every flight. At the end the node's own counts
+(poses received, messages queued, written and dropped by the recorder) are compared with the
+messages found in the files, and the setpoint stream's periods (from the message stamps)
+are compared with a plain sleep loop run beside it.
+
+    python bench/recording.py [--minutes 10]
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from node_timing import FLOOR, period_stats  # noqa: E402
+from ros_harness import NodeProcess, Probe  # noqa: E402
+
+from swingfree_core.flightlog import read_flight_log  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--minutes', type=float, default=10.0)
+    parser.add_argument('--rate', type=float, default=1000.0, help='mocap rate [Hz]')
+    args = parser.parse_args()
+    seconds = 60.0 * args.minutes
+    os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
+    out = Path('out/bench/recording')
+    logs = out / 'flights'
+    logs.mkdir(parents=True, exist_ok=True)
+    for old in logs.glob('*.mcap'):
+        old.unlink()
+    rclpy.init()
+    sim = NodeProcess('sim_vehicle', '/rec', {'mocap_rate_hz': args.rate}, out / 'sim.log')
+    planner = NodeProcess('planner_node', '/rec', {'log_dir': str(logs),
+                                                  'log_after_arrival': 0.5},
+                          out / 'planner.log')
+    probe = Probe('/rec')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 30.0)
+        floor = subprocess.Popen([sys.executable, '-c', FLOOR, str(seconds),
+                                  str(out / 'floor.txt')])
+        n0 = len(probe.setpoints)
+        t_end = time.monotonic() + seconds
+        goals, k, flights = [(1.0, 1.0, 1.0), (-1.0, -1.0, 1.5)], 0, 0
+        while time.monotonic() < t_end:
+            assert len(probe.request(goals[k % 2]).poses) > 0
+            flights += 1
+            plan_id = max(s['plan_id'] for s in probe.statuses)
+            probe.spin_until(lambda pid=plan_id: probe.last_status(state='arrived', plan_id=pid)
+                             is not None or time.monotonic() > t_end, 30.0)
+            k += 1
+        floor.wait(60)
+        # The last heartbeat after the final flight's log has closed.
+        probe.spin_until(lambda: False, 2.5)
+        beat = probe.last_status(heartbeat=True)
+        stamps = np.array([s[1] for s in probe.setpoints[n0:]])
+        stamps = stamps[stamps <= stamps[0] + seconds]
+        received_by_probe = len(probe.vehicle)
+    finally:
+        probe.destroy_node()
+        planner.stop()
+        sim.stop()
+        rclpy.try_shutdown()
+    in_files, poses_in_files = 0, 0
+    for f in sorted(logs.glob('*.mcap')):
+        log = read_flight_log(f)
+        in_files += log.message_count
+        poses_in_files += len(log.vehicle) + len(log.load)
+    floor_stats = period_stats(np.array([float(x) for x in
+                                         (out / 'floor.txt').read_text().split()]))
+    node_stats = period_stats(stamps)
+    print(json.dumps({
+        'minutes': args.minutes, 'mocap_rate_hz': args.rate, 'flights': flights,
+        'node_poses_received': beat['poses_received'],
+        'pose_rate_received_hz': round(beat['poses_received'] / 2 / seconds, 1),
+        'probe_vehicle_poses_received': received_by_probe,
+        'recorder': beat['log_stats'], 'messages_in_files': in_files,
+        'poses_in_files': poses_in_files,
+        'setpoint_stream_received': node_stats,
+        'stream_thread_own_count': beat['stream'], 'floor_sleep_loop': floor_stats,
+        'p99_ratio_node_over_floor': round(node_stats['abs_dev_ms_p99']
+                                           / max(floor_stats['abs_dev_ms_p99'], 1e-6), 2),
+    }, indent=1))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,34 @@
+"""The Jazzy ``main()`` every node shares: init, build, spin, clean shutdown."""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+__all__ = ['run_node']
+
+
+def run_node(make_node, name: str, args: list[str] | None = None,
+             fatal: tuple[type[BaseException], ...] = ()) -> int:
+    """Spin the node ``make_node()`` until Ctrl-C or shutdown; exit status 0.
+
+    An exception of a ``fatal`` type while building the node (a bad parameter or file) is
+    printed as one line, ``<name>: error: ...``, with exit status 2.
+    """
+    rclpy.init(args=args)  # returns None on Jazzy: no `with rclpy.init()`
+    try:
+        node = make_node()
+    except fatal as exc:
+        print(f'{name}: error: {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
