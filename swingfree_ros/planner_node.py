@@ -78,8 +78,8 @@ class PlannerNode(Node):
         self.load = LoadParams(cable_length=float(p['cable_length']))
         self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
         psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
-        trial = p['psi_trial'] if p['psi_trial'] == 'mean' else int(p['psi_trial'])
-        self.value = load_psi_file(psi_file, trial)  # PsiFileError ends main() with one line
+        # A bad file or trial raises PsiFileError: main() prints one line and exits with 2.
+        self.value = load_psi_file(psi_file, p['psi_trial'])
         self.planner = GreedyPlanner(
             self.value, ActionGrid(step=float(p['action_step'])),
             PaperModel(self.load, tau=1.0 / self.rate_hz))

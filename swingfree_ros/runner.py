@@ -28,6 +28,12 @@ def run_node(make_node, name: str, args: list[str] | None = None,
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Ctrl-C can land while the executor takes a message; rclpy then fails inside
+        # take_message because the context is already shut down. Only that case is a clean
+        # exit; any other runtime error is real.
+        if rclpy.ok():
+            raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

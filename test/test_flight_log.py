@@ -218,6 +218,7 @@ def test_a_bad_log_dir_is_reported_and_flying_goes_on(ros, tmp_path, log_dir, re
     try:
         assert probe.spin_until(lambda: any(reason in s['reason'] for s in probe.statuses),
                                 20.0), planner.output()
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)  # mocap is flowing
         assert len(probe.request((0.0, 0.0, 1.0)).poses) > 0
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     finally:
