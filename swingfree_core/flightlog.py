@@ -24,7 +24,8 @@ from mcap.records import Channel, Chunk, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 from mcap_ros2.decoder import DecoderFactory
 
-__all__ = ['FlightLog', 'LogError', 'read_flight_log', 'recover', 'mcap_files']
+__all__ = ['FlightLog', 'LogError', 'read_flight_log', 'recover', 'mcap_files',
+           'decode_pose_stamped']
 
 TOPICS = ('vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
           'status')
@@ -200,6 +201,23 @@ def read_flight_log(path: str | Path, setpoints: bool = True) -> FlightLog:
             rows[key].extend(decode(m) for m in messages)
     _fill(log, rows)
     return log
+
+
+def decode_pose_stamped(data: bytes) -> tuple[float, tuple[float, float, float], str]:
+    """(stamp [s], position [m], frame id) of one CDR-serialized geometry_msgs/PoseStamped.
+
+    Layout after the 4-byte encapsulation header: int32 sec, uint32 nanosec, uint32 length and
+    the frame id with its NUL, padding to a multiple of 8 (counted from after the header), then
+    the position's three float64. Raises ValueError on a message too short for its layout.
+    """
+    order = '<' if data[1] == 1 else '>'
+    sec, nsec, strlen = struct.unpack_from(order + 'iII', data, 4)
+    start = 4 + -(-(12 + strlen) // 8) * 8
+    if strlen == 0 or start + 24 > len(data):
+        raise ValueError('not a PoseStamped: too short for its frame id')
+    frame = data[16:16 + strlen - 1].decode('utf-8', 'replace')
+    x, y, z = struct.unpack_from(order + 'ddd', data, start)
+    return sec + 1e-9 * nsec, (x, y, z), frame
 
 
 def _pose_array(messages: list[bytes]) -> np.ndarray | None:

@@ -155,13 +155,22 @@ class FlightRecorder:
 
     def write(self, topic: str, msg, stamp: float) -> None:
         """Queue ``msg`` for the current flight; ``stamp`` [s] becomes its log time."""
+        if self._recording():
+            self._put(topic, type_name(msg), serialize_message(msg), stamp)
+
+    def write_serialized(self, topic: str, msg_type: str, data: bytes, stamp: float) -> None:
+        """Queue an already serialized (CDR) message of type ``pkg/msg/Type``."""
+        if self._recording():
+            self._put(topic, msg_type, data, stamp)
+
+    def _recording(self) -> bool:
         if not self.enabled or self._plan_id is None:
-            return
+            return False
         self.poll()
-        if self._plan_id is None:
-            return
-        self._queue.put(('msg', topic, type_name(msg), serialize_message(msg),
-                         int(stamp * 1e9), time.time_ns()))
+        return self._plan_id is not None
+
+    def _put(self, topic: str, msg_type: str, data: bytes, stamp: float) -> None:
+        self._queue.put(('msg', topic, msg_type, data, int(stamp * 1e9), time.time_ns()))
         self.queued += 1
 
     def close(self) -> None:

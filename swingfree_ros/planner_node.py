@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import sys
 import threading
 
@@ -25,6 +26,7 @@ from swingfree_core import __version__
 from swingfree_core.actions import ActionGrid
 from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
 from swingfree_core.flight import Geofence, PlanningError, check_finite, plan_flight
+from swingfree_core.flightlog import decode_pose_stamped
 from swingfree_core.metrics import ArrivalRule
 from swingfree_core.model import LoadParams, PaperModel
 from swingfree_core.planning import GreedyPlanner
@@ -41,6 +43,7 @@ __all__ = ['PlannerNode', 'main']
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
 STATUS_QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -96,9 +99,9 @@ class PlannerNode(Node):
             logger=self.get_logger())
 
         subs = [self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle_pose,
-                                         qos_profile_sensor_data),
+                                         qos_profile_sensor_data, raw=True),
                 self.create_subscription(PoseStamped, 'load/pose', self._on_load_pose,
-                                         qos_profile_sensor_data)]
+                                         qos_profile_sensor_data, raw=True)]
         self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
@@ -126,8 +129,15 @@ class PlannerNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     # Mocap ------------------------------------------------------------------------------
-    def _on_pose(self, msg: PoseStamped, body: str) -> None:
-        stamp, position, frame = pose_position(msg)
+    def _on_pose(self, data: bytes, body: str) -> None:
+        # Poses arrive serialized (raw=True): decoding the three numbers we need and logging
+        # the bytes as they came costs far less than building and re-serializing messages.
+        try:
+            stamp, position, frame = decode_pose_stamped(data)
+        except (ValueError, IndexError, struct.error):
+            self.get_logger().warn(f'{body} pose could not be decoded: ignored',
+                                   throttle_duration_sec=2.0)
+            return
         if frame != self.frame_id:
             self.rejected_frames += 1
             self.get_logger().warn(f"{body} pose in frame '{frame}', expected "
@@ -140,13 +150,13 @@ class PlannerNode(Node):
                 self.supervisor.set_hold_if_unset(position)
         if ok:
             self.poses_received += 1
-            self.recorder.write(self.topics[f'{body}/pose'], msg, stamp)
+            self.recorder.write_serialized(self.topics[f'{body}/pose'], POSE_TYPE, data, stamp)
 
-    def _on_vehicle_pose(self, msg: PoseStamped) -> None:
-        self._on_pose(msg, 'vehicle')
+    def _on_vehicle_pose(self, data: bytes) -> None:
+        self._on_pose(data, 'vehicle')
 
-    def _on_load_pose(self, msg: PoseStamped) -> None:
-        self._on_pose(msg, 'load')
+    def _on_load_pose(self, data: bytes) -> None:
+        self._on_pose(data, 'load')
 
     # Setpoint stream ----------------------------------------------------------------------
     def _on_tick(self) -> None:

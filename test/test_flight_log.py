@@ -289,3 +289,20 @@ def test_fast_pose_decoding_matches_rosbags(clean_flight):
             theirs.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
                            m.pose.position.x, m.pose.position.y, m.pose.position.z))
     np.testing.assert_array_equal(ours.vehicle, np.array(sorted(theirs)))
+
+
+@pytest.mark.parametrize('frame', ['world', '', 'w', 'vicon_world_frame_01'])
+def test_pose_decoding_matches_rclpy_serialization(frame):
+    from geometry_msgs.msg import PoseStamped
+    from rclpy.serialization import serialize_message
+
+    from swingfree_core.flightlog import decode_pose_stamped
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1797000000, 123456789
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = 1.5, -2.25, 1e-3
+    stamp, position, decoded_frame = decode_pose_stamped(serialize_message(msg))
+    assert stamp == pytest.approx(1797000000.123456789, abs=1e-6)
+    assert position == (1.5, -2.25, 1e-3) and decoded_frame == frame
+    with pytest.raises(ValueError):
+        decode_pose_stamped(serialize_message(msg)[:30])

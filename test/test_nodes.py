@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe
 
 HOME = (-1.0, -1.0, 1.0)
@@ -140,7 +142,24 @@ def test_without_mocap_no_plan_is_flown_and_no_stream_starts(ros, tmp_path):
     planner = NodeProcess('planner_node', '/lonely', {'max_duration': 2.0},
                           tmp_path / 'planner.log')
     probe = Probe('/lonely')
+    fake = probe.create_publisher(PoseStamped, 'vehicle/pose', qos_profile_sensor_data)
     try:
+        # Poses in the wrong frame, or with NaN, are not mocap: they start nothing.
+        assert probe.spin_until(lambda: fake.get_subscription_count() > 0, 15.0)
+
+        def publish_bad_poses():
+            for frame, x in (('map', 0.0), ('world', math.nan)):
+                msg = PoseStamped()
+                msg.header.frame_id = frame
+                msg.header.stamp = probe.get_clock().now().to_msg()
+                msg.pose.position.x = x
+                fake.publish(msg)
+            return "frame 'map'" in planner.output()  # best effort: until one got through
+
+        assert probe.spin_until(publish_bad_poses, 10.0)
+        for _ in range(20):
+            publish_bad_poses()
+            probe.spin_for(0.01)
         assert len(probe.request((0.0, 0.0, 1.0)).poses) == 0
         assert probe.spin_until(lambda: any('no vehicle pose received yet' in s['reason']
                                             for s in probe.statuses), 5.0)
