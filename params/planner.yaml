@@ -14,3 +14,5 @@ swingfree_planner:
     mocap_timeout: 0.1        # s
     velocity_window: 0.05     # s
     log_dir: ''               # one MCAP per flight here; '' = no logging
+    log_after_arrival: 3.0    # s, a flight's log goes on this long after arrival
+    replan_lead: 0.1          # s, a new plan takes over this long after its request

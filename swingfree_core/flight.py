@@ -17,7 +17,7 @@ from .model import load_offset
 from .planning import GreedyPlanner, rollout
 
 __all__ = ['Geofence', 'FlightPlan', 'PlanningError', 'check_finite', 'plan_flight',
-           'Setpoint']
+           'Setpoint', 'predict']
 
 
 class PlanningError(ValueError):
@@ -154,3 +154,15 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
         raise PlanningError(f'the planned path leaves the geofence at t={k * plan.tau:.2f} s '
                             f'({states[k, :3].round(2).tolist()})')
     return plan
+
+
+def predict(model, state: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
+    """World-frame state (10,) after applying ``accelerations`` (k, 3), one per model step.
+
+    Used to plan from where the vehicle and load will be when a new plan takes over, a short
+    lead after the request, instead of where they were when it came in.
+    """
+    s = np.asarray(state, float)
+    for a in np.asarray(accelerations, float).reshape(-1, 3):
+        s = model.step(s, a)
+    return s

@@ -26,6 +26,8 @@ class FlightSupervisor:
         self.reason = ''
         self._hold: np.ndarray | None = None
         self._events: list[dict] = []
+        self._pending: tuple[FlightPlan, float, int] | None = None
+        self._last_id = 0  # the newest plan id handed out; plan_id is the active plan's
 
     @property
     def has_setpoint(self) -> bool:
@@ -40,11 +42,14 @@ class FlightSupervisor:
         self.state, self.reason = state, reason
         event = {'state': state, 'plan_id': self.plan_id, 'reason': reason,
                  'stamp': round(now, 6)}
+        self._events.append(event)
+        self._describe_plan(event)
+
+    def _describe_plan(self, event: dict) -> None:
         if self.plan is not None:
             event['plan_start'] = round(self.plan_start, 6)
             event['plan_duration'] = round(self.plan.duration, 3)
             event['goal'] = [round(float(x), 4) for x in self.plan.goal]
-        self._events.append(event)
 
     def pop_events(self) -> list[dict]:
         """Status changes since the last call, oldest first."""
@@ -52,37 +57,64 @@ class FlightSupervisor:
         return events
 
     def setpoint(self, now: float) -> Setpoint | None:
-        """The setpoint at ``now``; None only before any vehicle pose or plan."""
+        """The setpoint at ``now``; None only before any vehicle pose or plan.
+
+        A plan handed over for a later time zero takes over once ``now`` reaches it; until
+        then the current plan or hold goes on, so the stream stays continuous.
+        """
+        if self._pending is not None and now >= self._pending[1]:
+            self._activate(*self._pending, now)
+        if self.state == 'flying' and self.plan is not None \
+                and now - self.plan_start >= self.plan.duration:
+            self._hold = self.plan.states[-1, :3].copy()
+            self._event(now, 'arrived', 'plan complete')
+        return self.peek(now)
+
+    def peek(self, t: float) -> Setpoint | None:
+        """What the active plan or hold commands at ``t`` (also ahead of now); no side
+        effects, and a pending plan is not looked at."""
         if self.state == 'flying' and self.plan is not None:
-            elapsed = now - self.plan_start
-            if elapsed >= self.plan.duration:
-                self._hold = self.plan.states[-1, :3].copy()
-                self._event(now, 'arrived', 'plan complete')
-            else:
+            elapsed = t - self.plan_start
+            if elapsed < self.plan.duration:
                 return self.plan.sample(elapsed)
+            end = self.plan.states[-1, :3]
+            return Setpoint(end.copy(), np.zeros(3), np.zeros(3), 0.0)
         if self._hold is None:
             return None
         return Setpoint(self._hold.copy(), np.zeros(3), np.zeros(3), 0.0)
 
-    def commanded_state(self, now: float) -> tuple[np.ndarray, np.ndarray] | None:
-        """Position and velocity being commanded at ``now`` (the start of a replan)."""
-        sp = self.setpoint(now)
-        return None if sp is None else (sp.position, sp.velocity)
+    def accelerations(self, t_from: float, t_to: float, tau: float) -> np.ndarray:
+        """Commanded accelerations (k, 3) at ``t_from + i tau`` for the steps up to ``t_to``."""
+        times = t_from + tau * np.arange(max(int(round((t_to - t_from) / tau)), 0))
+        out = [self.peek(t) for t in times]
+        return np.array([np.zeros(3) if sp is None else sp.acceleration for sp in out]
+                        ).reshape(-1, 3)
 
     @property
     def flying(self) -> bool:
         return self.state == 'flying'
 
     def start(self, plan: FlightPlan, t0: float, now: float) -> int:
-        """Fly ``plan`` whose time zero is ``t0``; a running flight is preempted. Returns the
-        new plan id."""
+        """Fly ``plan`` from its time zero ``t0``; a running flight is preempted. Returns the
+        new plan id. With ``t0`` ahead of ``now`` the switch waits for ``t0``; a plan handed
+        over late starts at once, at ``now - t0`` into it."""
+        self._last_id += 1
+        if self._pending is not None:  # replaced before it began
+            self._events.append({'state': 'aborted', 'plan_id': self._pending[2],
+                                 'reason': f'replaced by plan {self._last_id} before it began',
+                                 'stamp': round(now, 6)})
+        if t0 > now:
+            self._pending = (plan, t0, self._last_id)
+        else:
+            self._activate(plan, t0, self._last_id, now)
+        return self._last_id
+
+    def _activate(self, plan: FlightPlan, t0: float, plan_id: int, now: float) -> None:
+        self._pending = None
         if self.state == 'flying':
-            self._event(now, 'aborted', f'preempted by plan {self.plan_id + 1}')
-        self.plan = plan
-        self.plan_start = t0
-        self.plan_id += 1
+            self._event(now, 'aborted', f'preempted by plan {plan_id}')
+        self.plan, self.plan_start, self.plan_id = plan, t0, plan_id
         self._event(now, 'flying', 'plan accepted')
-        return self.plan_id
 
     def refuse(self, now: float, reason: str) -> None:
         """Report a refused request; the current flight, if any, goes on unchanged."""

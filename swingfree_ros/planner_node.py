@@ -25,7 +25,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from swingfree_core import __version__
 from swingfree_core.actions import ActionGrid
 from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
-from swingfree_core.flight import Geofence, PlanningError, check_finite, plan_flight
+from swingfree_core.flight import Geofence, PlanningError, check_finite, plan_flight, predict
 from swingfree_core.flightlog import decode_pose_stamped
 from swingfree_core.metrics import ArrivalRule
 from swingfree_core.model import LoadParams, PaperModel
@@ -63,6 +63,8 @@ PARAMETERS = {
     'velocity_window': (0.05, 'history used to estimate velocities and swing rates [s]'),
     'log_dir': ('', 'directory for one MCAP flight log per plan; empty: no logging'),
     'log_after_arrival': (3.0, 'keep recording a flight this long after arrival [s]'),
+    'replan_lead': (0.1, 'a new plan takes over this long after its request, from the state '
+                         'then commanded; longer than planning takes [s]'),
 }
 
 
@@ -78,6 +80,7 @@ class PlannerNode(Node):
         self.arrival_radius = float(p['arrival_radius'])
         self.mocap_timeout = float(p['mocap_timeout'])
         self.log_after_arrival = float(p['log_after_arrival'])
+        self.replan_lead = float(p['replan_lead'])
         self.load = LoadParams(cable_length=float(p['cable_length']))
         self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
         psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
@@ -214,8 +217,13 @@ class PlannerNode(Node):
         if fly:
             load_path = make_path(self.frame_id, t0, plan.tau,
                                   plan.load_positions(self.load.cable_length))
+            installed = self.now()
+            if installed > t0:
+                self.get_logger().warn(f'planning took {1e3 * (installed - now):.0f} ms, more '
+                                       f'than replan_lead: the switch comes '
+                                       f'{1e3 * (installed - t0):.0f} ms late')
             with self.lock:
-                plan_id = self.supervisor.start(plan, t0, self.now())
+                plan_id = self.supervisor.start(plan, t0, installed)
                 events = self.supervisor.pop_events()
             self.recorder.start_flight(plan_id, t0)
             self.path_pub.publish(path)
@@ -248,15 +256,19 @@ class PlannerNode(Node):
             plan = plan_flight(self.planner, start, goal, self.max_duration, arrival,
                                self.geofence)
             return plan, False, now
+        # The new plan takes over `replan_lead` from now, from where the vehicle is then
+        # commanded to be; the current plan (or hold) runs until then, so no setpoint jumps.
+        t_start = now + self.replan_lead
+        tau = self.planner.model.tau
         with self.lock:
             measured = self.estimator.state(now, self.mocap_timeout)
-            commanded = self.supervisor.commanded_state(now) if self.supervisor.flying \
-                else None
-        start = measured.copy()
-        if commanded is not None:  # replan from where the vehicle is being told to be
-            start[:3], start[3:6] = commanded
+            commanded = self.supervisor.peek(t_start) if self.supervisor.flying else None
+            accelerations = self.supervisor.accelerations(now, t_start, tau)
+        start = predict(self.planner.model, measured, accelerations)
+        if commanded is not None:
+            start[:3], start[3:6] = commanded.position, commanded.velocity
         plan = plan_flight(self.planner, start, goal, self.max_duration, arrival, self.geofence)
-        return plan, True, now
+        return plan, True, t_start
 
     def destroy_node(self) -> None:
         self.stream.stop()

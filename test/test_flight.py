@@ -85,6 +85,28 @@ def test_supervisor_holds_flies_preempts_and_arrives():
     assert refused['refused'] and sup.state == 'arrived'
 
 
+def test_a_plan_handed_over_ahead_takes_over_at_its_time_zero():
+    sup = FlightSupervisor()
+    sup.set_hold_if_unset(START[:3])
+    plan = make_plan()
+    first = sup.start(plan, t0=5.0, now=5.0)
+    sup.pop_events()
+    later = plan_flight(PLANNER, plan.states[50], (0.0, 0.0, 1.0), 15.0, ArrivalRule(), FENCE)
+    second = sup.start(later, t0=6.0, now=5.9)  # takes over at 6.0
+    assert sup.pop_events() == [] and sup.plan_id == first
+    np.testing.assert_allclose(sup.setpoint(5.95).position, plan.sample(0.95).position)
+    sp = sup.setpoint(6.0)
+    assert [e['state'] for e in sup.pop_events()] == ['aborted', 'flying']
+    assert sup.plan_id == second
+    np.testing.assert_allclose(sp.position, later.states[0, :3])
+    third = sup.start(plan, t0=7.0, now=6.5)
+    fourth = sup.start(later, t0=7.2, now=6.6)  # replaces the third before it began
+    (dropped,) = sup.pop_events()
+    assert dropped['state'] == 'aborted' and dropped['plan_id'] == third
+    sup.setpoint(7.3)
+    assert sup.plan_id == fourth
+
+
 def test_delayed_ticks_never_stretch_the_flight():
     """Ticks are delayed at random by up to 2.5 periods: every setpoint is the plan at the
     elapsed time, the phase of the ticks does not drift, and the flight ends on time."""

@@ -48,8 +48,9 @@ def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wai
         statuses = list(probe.statuses)
     finally:
         probe.destroy_node()
-        assert planner.stop() == 0, planner.output()
         sim.stop()
+        code = planner.stop()
+    assert code == 0, planner.output()
     return statuses, sorted(logs.glob('*.mcap')), planner
 
 

@@ -29,8 +29,8 @@ def system(ros, tmp_path_factory):
     assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
     yield probe, planner, sim
     probe.destroy_node()
-    assert planner.stop() == 0, planner.output()
     sim.stop()
+    assert planner.stop() == 0, planner.output()
 
 
 def positions(setpoints):
@@ -129,13 +129,14 @@ def test_preemption_keeps_the_stream_continuous(system):
     pos = positions(sp)
     vel = np.array([s[3] for s in sp])
     dt = np.diff([s[1] for s in sp])
-    # No jump anywhere: each step moves no more than the speed allows, and the velocity no
-    # more than the largest acceleration (3 m/s^2 per axis) allows over twice the interval
-    # (the first sample of a new plan comes one planning latency after its time zero).
+    # No jump anywhere, at the start from hover or at the preemption: between two setpoints
+    # the position moves no more than the speed allows and the velocity no more than the
+    # largest acceleration (3 m/s^2 per axis) allows; the small slack covers the estimated
+    # velocity a plan from hover starts with.
     speed = np.linalg.norm(vel, axis=1).max()
     assert np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1) - speed * dt) < 0.01
     a_max = 3.0 * math.sqrt(3.0)
-    assert np.all(np.linalg.norm(np.diff(vel, axis=0), axis=1) <= a_max * 2 * dt + 0.02)
+    assert np.all(np.linalg.norm(np.diff(vel, axis=0), axis=1) <= a_max * dt + 0.03)
 
 
 def test_without_mocap_no_plan_is_flown_and_no_stream_starts(ros, tmp_path):
