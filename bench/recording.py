@@ -52,13 +52,17 @@ def main() -> None:
                                   str(out / 'floor.txt')])
         n0 = len(probe.setpoints)
         t_end = time.monotonic() + seconds
-        goals, k, flights = [(1.0, 1.0, 1.0), (-1.0, -1.0, 1.5)], 0, 0
+        goals, k, flights, done = [(1.0, 1.0, 1.0), (-1.0, -1.0, 1.5)], 0, 0, 0
+
+        def arrived_after(known):
+            return any(s['state'] == 'arrived' and s['plan_id'] > known
+                       for s in probe.events('arrived'))
+
         while time.monotonic() < t_end:
             assert len(probe.request(goals[k % 2]).poses) > 0
             flights += 1
-            plan_id = max(s['plan_id'] for s in probe.statuses)
-            probe.spin_until(lambda pid=plan_id: probe.last_status(state='arrived', plan_id=pid)
-                             is not None or time.monotonic() > t_end, 30.0)
+            probe.spin_until(lambda d=done: arrived_after(d) or time.monotonic() > t_end, 30.0)
+            done = max([s['plan_id'] for s in probe.events('arrived')] or [0])
             k += 1
         floor.wait(60)
         # The last heartbeat after the final flight's log has closed.
