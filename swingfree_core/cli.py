@@ -151,7 +151,7 @@ def _cmd_plan(args) -> int:
                             method='brute' if args.brute_force else 'exact')
     start = make_state(np.subtract(args.start, args.goal), args.velocity,
                        np.radians(args.swing))
-    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    arrival = ArrivalRule.for_load(load)
     result = rollout(planner, simulator, start[None], args.max_duration, arrival)
     states, actions = result.trajectory(0)
     summary = trajectory_metrics(states, result.reached[0], result.tau).as_dict()

@@ -140,7 +140,7 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
                              'arrival_time_s': _round(duration)}}
 
     flown = _flown_series(log, t_start)
-    rule = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    rule = ArrivalRule.for_load(load)
     vehicle_rule = ArrivalRule(rule.radius, rule.speed, swing_deg=180.0)
     if flown is None:
         notes.append('no vehicle/load poses: nothing flown to compare')

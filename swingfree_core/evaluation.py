@@ -15,7 +15,7 @@ import numpy as np
 
 from .baselines import ACCEL_LIMIT, cubic, dp_lqr, execute, shaped, zv_shaper, zvd_shaper
 from .metrics import ArrivalRule, swing_deg
-from .model import LoadParams, NoisyModel, PaperModel, PendulumModel, make_state
+from .model import LoadParams, PaperModel, make_model, make_state
 from .planning import FINE_GRID, GreedyPlanner, rollout
 from .value import PsiBatch, ValueFunction
 
@@ -26,14 +26,6 @@ HOLD_S = 3.0
 START_SETS = ('(-2,-2,1)', '(-20,-20,15)', '[4,5]^3', '[-1,1]^3')
 SIMULATORS = ('paper', 'noisy', 'pendulum')
 HOLD_KP, HOLD_KD = 12.0, 7.0
-
-
-def make_simulator(name: str, load: LoadParams, seed: int):
-    if name == 'paper':
-        return PaperModel(load)
-    if name == 'noisy':
-        return NoisyModel(PaperModel(load), 0.05, seed)
-    return PendulumModel(load)
 
 
 def start_states(start_set: str, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -81,31 +73,25 @@ def summarize(reached, arrival_time, final_distance, final_swing, max_swing,
     return row
 
 
-def _masked_max_swing(states: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    sw = swing_deg(states)
-    t = np.arange(len(sw))[:, None]
-    return np.max(np.where(t <= steps[None, :], sw, 0.0), axis=0)
-
-
 def table2(psi_trials: np.ndarray, seed: int = 0, load: LoadParams = LoadParams(),
            start_sets=START_SETS, simulators=SIMULATORS, progress=None) -> list[dict]:
     """Rows of Table II: one per start set and simulator, each trial with its own psi."""
     psi_trials = np.asarray(psi_trials, float)
     n = len(psi_trials)
     planner = GreedyPlanner(PsiBatch(psi_trials), FINE_GRID, PaperModel(load))
-    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    arrival = ArrivalRule.for_load(load)
     rows = []
     for i, start_set in enumerate(start_sets):
         starts = start_states(start_set, n, np.random.default_rng([seed, i]))
         for j, sim_name in enumerate(simulators):
-            sim = make_simulator(sim_name, load, seed=seed * 1000 + 10 * i + j)
+            sim = make_model(sim_name, load, seed=seed * 1000 + 10 * i + j)
             result = rollout(planner, sim, starts, 15.0, arrival)
             final = result.final_states()
             held = hold(sim, final)
             row = {'start_set': start_set, 'simulator': sim_name}
             row.update(summarize(
                 result.reached, result.arrival_time, np.linalg.norm(final[:, :3], axis=1),
-                swing_deg(final), _masked_max_swing(result.states, result.steps),
+                swing_deg(final), result.max_swing_deg(),
                 np.max(swing_deg(held), axis=0)))
             rows.append(row)
             if progress is not None:
@@ -137,8 +123,8 @@ class MethodRun:
 def compare_baselines(psi, start: np.ndarray, simulator_name: str = 'paper',
                       load: LoadParams = LoadParams(), seed: int = 0) -> list[MethodRun]:
     """The learned trajectory from ``start`` and cubic, DP, ZV and ZVD of the same duration."""
-    sim = make_simulator(simulator_name, load, seed)
-    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    sim = make_model(simulator_name, load, seed)
+    arrival = ArrivalRule.for_load(load)
     planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
     result = rollout(planner, sim, start[None], 15.0, arrival)
     states, actions = result.trajectory(0)
@@ -160,7 +146,7 @@ def trajectories(psi_trials: np.ndarray, start=(-2.0, -2.0, 1.0),
     """The learned trajectory of every trial from ``start`` on the paper model (Fig. 5)."""
     planner = GreedyPlanner(PsiBatch(psi_trials), FINE_GRID, PaperModel(load))
     starts = np.repeat(make_state(start)[None], len(psi_trials), axis=0)
-    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    arrival = ArrivalRule.for_load(load)
     return rollout(planner, PaperModel(load), starts, 15.0, arrival)
 
 
@@ -168,8 +154,8 @@ def mission(psi, waypoints: np.ndarray, start_position, simulator_name: str = 'p
             load: LoadParams = LoadParams(), seed: int = 0) -> list[dict]:
     """Fly the segments in turn, each from the previous segment's end state (swing
     included); per-segment metrics plus the segment's states in the world frame."""
-    sim = make_simulator(simulator_name, load, seed)
-    arrival = ArrivalRule(cable_length=load.cable_length, gravity=load.gravity)
+    sim = make_model(simulator_name, load, seed)
+    arrival = ArrivalRule.for_load(load)
     planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
     state = make_state(start_position)
     segments = []

@@ -33,6 +33,11 @@ class ArrivalRule:
     cable_length: float = 0.62
     gravity: float = 9.81
 
+    @classmethod
+    def for_load(cls, load, radius: float = 0.05) -> 'ArrivalRule':
+        """The rule for a load's cable and gravity (:class:`~swingfree_core.model.LoadParams`)."""
+        return cls(radius=radius, cable_length=load.cable_length, gravity=load.gravity)
+
     def swing_amplitude(self, states: np.ndarray) -> np.ndarray:
         """Free-pendulum swing amplitude [rad], shape (...,)."""
         s = np.asarray(states, float)

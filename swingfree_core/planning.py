@@ -15,7 +15,7 @@ import numpy as np
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
-from .metrics import ArrivalRule
+from .metrics import ArrivalRule, swing_deg
 from .model import TAU, PaperModel
 from .value import PsiBatch, ValueFunction
 
@@ -98,6 +98,12 @@ class Rollout:
     def arrival_time(self) -> np.ndarray:
         """(N,) time of arrival [s]; NaN where the goal was not reached."""
         return np.where(self.reached, self.steps * self.tau, np.nan)
+
+    def max_swing_deg(self) -> np.ndarray:
+        """(N,) largest swing |eta| [deg] of each trajectory up to its end."""
+        sw = swing_deg(self.states)
+        t = np.arange(len(sw))[:, None]
+        return np.max(np.where(t <= self.steps[None, :], sw, 0.0), axis=0)
 
     def final_states(self) -> np.ndarray:
         return self.states[self.steps, np.arange(len(self.steps))]

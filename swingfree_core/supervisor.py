@@ -29,10 +29,6 @@ class FlightSupervisor:
         self._pending: tuple[FlightPlan, float, int] | None = None
         self._last_id = 0  # the newest plan id handed out; plan_id is the active plan's
 
-    @property
-    def has_setpoint(self) -> bool:
-        return self._hold is not None or self.plan is not None
-
     def set_hold_if_unset(self, position) -> None:
         """Hold the first measured vehicle position until a plan arrives."""
         if self._hold is None:

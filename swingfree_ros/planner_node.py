@@ -245,8 +245,7 @@ class PlannerNode(Node):
         tolerance = float(request.tolerance)
         if not math.isfinite(tolerance) or tolerance < 0:
             raise PlanningError(f'tolerance must be a finite number >= 0, got {tolerance}')
-        arrival = ArrivalRule(radius=tolerance or self.arrival_radius,
-                              cable_length=self.load.cable_length, gravity=self.load.gravity)
+        arrival = ArrivalRule.for_load(self.load, radius=tolerance or self.arrival_radius)
         if request.start.header.frame_id:
             if request.start.header.frame_id != self.frame_id:
                 raise PlanningError(f"start frame '{request.start.header.frame_id}' is not "

@@ -12,6 +12,7 @@ import pytest
 from swingfree_core.metrics import ArrivalRule, swing_deg
 from swingfree_core.model import PaperModel, PendulumModel, make_state
 from swingfree_core.planning import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.trajectory_io import read_trajectory_csv
 from swingfree_core.value import PsiBatch, ValueFunction, load_psi
 
 PSI_3D = load_psi(Path(__file__).resolve().parents[1] / 'params' / 'psi_3d.yaml')
@@ -23,19 +24,13 @@ def fly(starts, psi=ALL_PSI, simulator=None, max_duration=15.0):
     return rollout(planner, simulator or PaperModel(), starts, max_duration)
 
 
-def max_swing(result):
-    sw = swing_deg(result.states)
-    t = np.arange(len(sw))[:, None]
-    return np.max(np.where(t <= result.steps[None, :], sw, 0.0), axis=0)
-
-
 def test_from_minus_two_arrives_swing_free_with_every_psi():
     starts = np.repeat(make_state((-2.0, -2.0, 1.0))[None], len(ALL_PSI), axis=0)
     result = fly(starts)
     assert result.reached.all()
     assert np.all(result.arrival_time < 10.0)
     assert np.all(swing_deg(result.final_states()) < 1.0)
-    swings = max_swing(result)
+    swings = result.max_swing_deg()
     assert swings[0] < 15.0, f'mean psi: max swing {swings[0]:.2f} deg'
     # Every trial's psi swings the load 14.5-15.7 deg on the way: the 15 deg bar sits in the
     # middle of the method's spread (docs/method.md, "Maximum swing"). This guards the spread.
@@ -101,3 +96,6 @@ def test_plan_cli_writes_csv_and_json(tmp_path, simulator, python, repo):
                             'max_swing_deg', 'steps'}
     rows = out.read_text().splitlines()
     assert rows[0].startswith('t,x,y,z,vx') and len(rows) == summary['steps'] + 2
+    columns = read_trajectory_csv(out)
+    assert columns['x'][0] == -2.0 and columns['z'][0] == 1.0
+    assert columns['t'][-1] == pytest.approx(summary['steps'] * 0.02)
