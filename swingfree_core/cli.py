@@ -18,6 +18,7 @@ from .actions import ActionGrid
 from .metrics import ArrivalRule, trajectory_metrics
 from .model import LoadParams, make_model, make_state
 from .planning import GreedyPlanner, rollout
+from .resources import params_dir
 from .trajectory_io import write_trajectory_csv
 from .value import PsiFileError, load_psi_file
 
@@ -85,7 +86,7 @@ def _add_evaluate(sub) -> None:
 
 
 def _params(name: str) -> Path:
-    return Path(__file__).resolve().parents[1] / 'params' / name
+    return params_dir() / name
 
 
 def _add_logs(sub) -> None:

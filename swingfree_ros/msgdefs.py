@@ -8,9 +8,9 @@ line of 80 ``=`` and ``MSG: pkg/Type``. The ``.msg`` files come from the ROS ins
 from __future__ import annotations
 
 import functools
-import os
-import sys
 from pathlib import Path
+
+from swingfree_core.resources import share_dirs
 
 __all__ = ['type_name', 'schema_text']
 
@@ -26,11 +26,7 @@ def type_name(msg) -> str:
 
 
 def _share_dirs() -> list[Path]:
-    dirs = [Path(p) / 'share' for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
-            if p]
-    dirs.append(Path(sys.prefix) / 'share')
-    dirs.append(Path('/opt/ros/jazzy/share'))
-    return dirs
+    return share_dirs() + [Path('/opt/ros/jazzy/share')]
 
 
 def _msg_file(package: str, name: str) -> Path:
