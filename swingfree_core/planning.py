@@ -69,9 +69,13 @@ class GreedyPlanner:
 
     def action_index_one(self, state) -> tuple[int, int, int]:
         """Grid index of the greedy action for one state, by the plain-float exact solver."""
+        return self._choose_one(state)[0]
+
+    def _choose_one(self, state):
+        """(grid index, c, B) for one state, ``c + B a`` being the planning model's next state."""
         c, B = self.model.affine_one(state)
         Qu, u = quadratic_from_affine(c, B, self._weights, self._lower, self.grid.step)
-        return exact_grid_argmax_one(Qu, u, self._counts)
+        return exact_grid_argmax_one(Qu, u, self._counts), c, B
 
 
 @dataclass
@@ -159,15 +163,12 @@ def _rollout_one(planner: GreedyPlanner, simulator, start: np.ndarray, max_durat
     max_steps = int(round(max_duration / tau))
     same_model = type(simulator) is type(planner.model) and \
         simulator.load == planner.model.load and simulator.tau == planner.model.tau
-    grid_lower, step = planner.grid.lower.tolist(), planner.grid.step
-    weights, counts = planner._weights, planner._counts
+    grid_lower, step = planner._lower, planner.grid.step
     state = [float(x) for x in start]
     states, actions = [state], []
     reached = arrival.arrived_one(state)
     while not reached and len(actions) < max_steps:
-        c, B = planner.model.affine_one(state)
-        Qu, u = quadratic_from_affine(c, B, weights, grid_lower, step)
-        idx = exact_grid_argmax_one(Qu, u, counts)
+        idx, c, B = planner._choose_one(state)
         a = [grid_lower[i] + step * idx[i] for i in range(3)]
         if same_model:
             state = [c[j] + B[j][0] * a[0] + B[j][1] * a[1] + B[j][2] * a[2] for j in range(10)]
