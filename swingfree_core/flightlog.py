@@ -5,6 +5,9 @@ no summary, a half-written last chunk) yields everything up to the damage; ``tru
 says so. Works on our flight logs, on a lone ``.mcap`` and on a bag directory recorded by
 ``ros2 bag record -s mcap`` (its ``.mcap`` files in order). Topics are matched by suffix, so
 namespaced recordings (``/quad1/vehicle/pose``) read the same.
+
+CDR is decoded by mcap-ros2-support, a pure-Python decoder driven by the schemas stored in the
+file: no ROS installation or message package is imported, so replay works on any machine.
 """
 
 from __future__ import annotations

@@ -16,6 +16,13 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path: str | Path, dpi: int = 110) -> None:
+    import matplotlib.pyplot as plt
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def plot_trajectory(path: str | Path, states: np.ndarray, actions: np.ndarray, tau: float,
                     title: str = '') -> None:
     """Position, velocity, load angles and acceleration over time, one panel each."""
@@ -38,9 +45,7 @@ def plot_trajectory(path: str | Path, states: np.ndarray, actions: np.ndarray, t
     axes[3].grid(True, alpha=0.3)
     axes[3].legend(loc='upper right', fontsize=8)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> None:
@@ -66,9 +71,7 @@ def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> Non
     ax2.set_title('components')
     ax2.legend(fontsize=8)
     ax2.grid(True, alpha=0.3, which='both')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_methods(path: str | Path, runs, tau: float, title: str) -> None:
@@ -89,9 +92,7 @@ def plot_methods(path: str | Path, runs, tau: float, title: str) -> None:
     ax2.set_xlabel('time [s] (shaded: holding position after the trajectory)')
     ax1.legend(fontsize=8)
     ax1.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_trials(path: str | Path, result, title: str) -> None:
@@ -112,20 +113,19 @@ def plot_trials(path: str | Path, result, title: str) -> None:
     for ax in axes[1]:
         ax.set_xlabel('time [s]')
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
-def plot_mission(path: str | Path, segments, start, title: str) -> None:
-    """3D path of vehicle and load over a multi-waypoint mission."""
+def plot_mission(path: str | Path, segments, start, title: str,
+                 cable_length: float = 0.62) -> None:
+    """3D path of vehicle and load over a multi-waypoint mission (cable length [m])."""
     plt = _pyplot()
     from .model import load_offset
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection='3d')
     for k, seg in enumerate(segments):
         s = seg['states']
-        load = s[:, :3] + load_offset(s[:, 6:8], 0.62)
+        load = s[:, :3] + load_offset(s[:, 6:8], cable_length)
         ax.plot(s[:, 0], s[:, 1], s[:, 2], color='C0', lw=1.2,
                 label='vehicle' if k == 0 else None)
         ax.plot(load[:, 0], load[:, 1], load[:, 2], color='C3', lw=0.8, alpha=0.7,
@@ -138,9 +138,7 @@ def plot_mission(path: str | Path, segments, start, title: str) -> None:
     ax.set_zlabel('z [m]')
     ax.set_title(title)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_flight_comparison(path: str | Path, comparison, title: str) -> None:
@@ -163,6 +161,4 @@ def plot_flight_comparison(path: str | Path, comparison, title: str) -> None:
     axes[0].legend(fontsize=8, ncol=4)
     axes[-1].set_xlabel('time since the plan started [s] (grey line: end of the plan)')
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save(fig, path, dpi=100)

@@ -30,6 +30,7 @@ from swingfree_core.model import swing_angles_from_positions
 
 from .conversions import pose_position
 from .planner_node import STATUS_QOS
+from .runner import spin_until
 
 __all__ = ['MissionClient', 'load_waypoints', 'main']
 
@@ -72,12 +73,7 @@ class MissionClient(Node):
         self.load = pose_position(msg)[1]
 
     def spin_until(self, predicate, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            rclpy.spin_once(self, timeout_sec=0.02)
-        return predicate()
+        return spin_until(self, predicate, timeout, poll=0.02)
 
     def swing_deg(self) -> float:
         if self.vehicle is None or self.load is None:

@@ -1,13 +1,15 @@
-"""The Jazzy ``main()`` every node shares: init, build, spin, clean shutdown."""
+"""What every node and script shares: the Jazzy ``main()`` (init, build, spin, clean shutdown)
+and waiting on messages with a deadline."""
 
 from __future__ import annotations
 
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-__all__ = ['run_node']
+__all__ = ['run_node', 'spin_until']
 
 
 def run_node(make_node, name: str, args: list[str] | None = None,
@@ -38,3 +40,16 @@ def run_node(make_node, name: str, args: list[str] | None = None,
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin_until(node, predicate, timeout: float, poll: float = 0.01) -> bool:
+    """Spin ``node`` until ``predicate()`` holds or ``timeout`` [s] passes; its last value.
+
+    For scripts and tests that wait on messages with a deadline instead of a fixed sleep.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        rclpy.spin_once(node, timeout_sec=poll)
+    return bool(predicate())

@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetPlan
@@ -25,6 +24,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_ros.conversions import pose_position, setpoint_fields
 from swingfree_ros.planner_node import LATCHED, STATUS_QOS
+from swingfree_ros.runner import spin_until
 
 BIN = Path(sys.executable).parent
 
@@ -89,12 +89,7 @@ class Probe(Node):
         self.vehicle.append(pose_position(msg)[:2])
 
     def spin_until(self, predicate, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            rclpy.spin_once(self, timeout_sec=0.01)
-        return bool(predicate())
+        return spin_until(self, predicate, timeout)
 
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
