@@ -65,8 +65,16 @@ def main() -> None:
             done = max([s['plan_id'] for s in probe.events('arrived')] or [0])
             k += 1
         floor.wait(60)
-        # The last heartbeat after the final flight's log has closed.
-        probe.spin_until(lambda: False, 2.5)
+
+        def settled():
+            # The final flight has arrived, its log is closed and the writer has caught up.
+            beat = probe.last_status(heartbeat=True)
+            stats = beat['log_stats'] if beat else {}
+            return (stats.get('files') == flights and stats.get('backlog') == 0
+                    and stats.get('written', 0) + stats.get('dropped', 0) == stats['queued']
+                    and arrived_after(flights - 1))
+
+        probe.spin_until(settled, 60.0)
         beat = probe.last_status(heartbeat=True)
         stamps = np.array([s[1] for s in probe.setpoints[n0:]])
         stamps = stamps[stamps <= stamps[0] + seconds]
@@ -88,6 +96,7 @@ def main() -> None:
         'minutes': args.minutes, 'mocap_rate_hz': args.rate, 'flights': flights,
         'node_poses_received': beat['poses_received'],
         'pose_rate_received_hz': round(beat['poses_received'] / 2 / seconds, 1),
+        'poses_per_intake_wake': round(beat['poses_received'] / max(beat['mocap_wakes'], 1), 2),
         'probe_vehicle_poses_received': received_by_probe,
         'recorder': beat['log_stats'], 'messages_in_files': in_files,
         'poses_in_files': poses_in_files,

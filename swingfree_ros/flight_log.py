@@ -107,6 +107,7 @@ class FlightRecorder:
         self.written = 0   # messages in files
         self.dropped = 0   # messages that reached no file (no file open, or a write failed)
         self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._count_lock = threading.Lock()  # messages come from the intake and stream threads
         self._plan_id: int | None = None
         self._close_at: float | None = None
         self._thread: threading.Thread | None = None
@@ -171,7 +172,8 @@ class FlightRecorder:
 
     def _put(self, topic: str, msg_type: str, data: bytes, stamp: float) -> None:
         self._queue.put(('msg', topic, msg_type, data, int(stamp * 1e9), time.time_ns()))
-        self.queued += 1
+        with self._count_lock:
+            self.queued += 1
 
     def close(self) -> None:
         """Finish the open file and stop the thread (idempotent)."""

@@ -36,6 +36,7 @@ from swingfree_core.value import PsiFileError, load_psi_file
 from .conversions import make_path, make_setpoint, pose_position
 from .flight_log import FlightRecorder
 from .params import declare_parameters, default_psi_file
+from .pose_intake import PoseIntake
 from .runner import run_node
 from .stream import SetpointStream
 
@@ -101,17 +102,20 @@ class PlannerNode(Node):
                                     'version': __version__},
             logger=self.get_logger())
 
-        subs = [self.create_subscription(PoseStamped, 'vehicle/pose', self._on_vehicle_pose,
-                                         qos_profile_sensor_data, raw=True),
-                self.create_subscription(PoseStamped, 'load/pose', self._on_load_pose,
-                                         qos_profile_sensor_data, raw=True)]
+        # Poses bypass the executor (see pose_intake): at mocap rates it would cost more than
+        # half a core and slow the setpoint stream.
+        self.intake = PoseIntake(self, PoseStamped, {'vehicle': 'vehicle/pose',
+                                                     'load': 'load/pose'},
+                                 qos_profile_sensor_data, self._on_pose,
+                                 on_error=self._on_intake_error)
         self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
         self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
         self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
         # Logs carry the resolved names, as `ros2 bag record` writes them ('/quad1/setpoint').
-        self.topics = {'vehicle/pose': subs[0].topic_name, 'load/pose': subs[1].topic_name,
+        self.topics = {'vehicle/pose': self.intake.topic_names['vehicle'],
+                       'load/pose': self.intake.topic_names['load'],
                        'setpoint': self.setpoint_pub.topic_name,
                        'planned_path': self.path_pub.topic_name,
                        'predicted_load_path': self.load_path_pub.topic_name,
@@ -121,6 +125,7 @@ class PlannerNode(Node):
         # service callback cannot hold it back, and a late tick never shifts the next one.
         self.stream = SetpointStream(1.0 / self.rate_hz, self._on_tick)
         self.stream.start()
+        self.intake.start()
         if self.recorder.error:
             self._publish_status({'state': 'idle', 'plan_id': 0,
                                   'reason': f'flight logging disabled: {self.recorder.error}'})
@@ -133,7 +138,7 @@ class PlannerNode(Node):
 
     # Mocap ------------------------------------------------------------------------------
     def _on_pose(self, data: bytes, body: str) -> None:
-        # Poses arrive serialized (raw=True): decoding the three numbers we need and logging
+        # Poses arrive serialized: decoding the three numbers we need and logging
         # the bytes as they came costs far less than building and re-serializing messages.
         try:
             stamp, position, frame = decode_pose_stamped(data)
@@ -155,11 +160,9 @@ class PlannerNode(Node):
             self.poses_received += 1
             self.recorder.write_serialized(self.topics[f'{body}/pose'], POSE_TYPE, data, stamp)
 
-    def _on_vehicle_pose(self, data: bytes) -> None:
-        self._on_pose(data, 'vehicle')
-
-    def _on_load_pose(self, data: bytes) -> None:
-        self._on_pose(data, 'load')
+    def _on_intake_error(self, exc: BaseException) -> None:
+        self.get_logger().error(f'mocap pose handling failed: {exc!r}',
+                                throttle_duration_sec=2.0)
 
     # Setpoint stream ----------------------------------------------------------------------
     def _on_tick(self) -> None:
@@ -184,6 +187,7 @@ class PlannerNode(Node):
                      'logging': self.recorder.error or ('on' if self.recorder.enabled
                                                         else 'off'),
                      'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
+                     'mocap_wakes': self.intake.wakes,
                      'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}}
         self._publish_status(state)
 
@@ -270,6 +274,7 @@ class PlannerNode(Node):
         return plan, True, t_start
 
     def destroy_node(self) -> None:
+        self.intake.stop()
         self.stream.stop()
         self.recorder.close()
         super().destroy_node()

@@ -3,6 +3,7 @@ and waiting on messages with a deadline."""
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 
@@ -26,6 +27,10 @@ def run_node(make_node, name: str, args: list[str] | None = None,
         print(f'{name}: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    # A full garbage collection scans every object alive since start-up (imports, numpy,
+    # rclpy): 10-26 ms measured here, all of it holding the interpreter lock, long enough to
+    # delay a 20 ms setpoint tick. Frozen objects are never scanned again.
+    gc.freeze()
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
