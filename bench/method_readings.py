@@ -32,11 +32,14 @@ READINGS = {
         dict(RATE_DEG, samples_initial=2000, samples_growth=0.0, fit='unconstrained'),
     'rates in deg/s, psi <= 0 fit': dict(RATE_DEG, fit='nonpositive'),
     'rates in rad/s, plain least squares': dict(fit='unconstrained'),
-    'rates in rad/s, psi <= 0 fit (shipped)': dict(),
+    'rates in rad/s, psi <= 0 fit (shipped: ground_z = 0.11 m)': dict(),
     'shipped, last iterate instead of tail mean': dict(tail_fraction=0.001),
-    'shipped, ground penalty never fires (goal 1 m up)': dict(reward=Reward(goal_altitude=1.0)),
-    'shipped, ground penalty below z = +0.1 m': dict(reward=Reward(goal_altitude=-0.1)),
-    'shipped, ground penalty below z = -0.1 m': dict(reward=Reward(goal_altitude=0.1)),
+    'shipped, but ground_z = 0 (the ground at the goal)': dict(reward=Reward(ground_z=0.0)),
+    'shipped, but ground_z = -1 m (z absolute, goal 1 m up: never fires)':
+        dict(reward=Reward(ground_z=-1.0)),
+    'shipped, but ground_z = -0.1 m': dict(reward=Reward(ground_z=-0.1)),
+    'shipped, but ground_z = 0 and a2 = 12000': dict(reward=Reward(ground_z=0.0,
+                                                                   ground_penalty=12000.0)),
 }
 
 

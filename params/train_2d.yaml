@@ -19,5 +19,6 @@ reward:
   equilibrium_bonus: 14.0
   ground_penalty: 10000.0
   equilibrium_radius: 0.05
-  goal_altitude: 0.0
+  ground_z: 0.11              # r3 fires where z < ground_z (z relative to the goal) [m];
+                              # 0.11 reproduces the paper's published psi (docs/method.md)
 load: {cable_length: 0.62, gravity: 9.81}

@@ -39,7 +39,7 @@ class Reward:
 
     * ``r1 = -|p|^2``
     * ``r2 = a1`` if ``|F(s)| < eps`` else ``-|eta|^2``
-    * ``r3 = -a2`` if the load's absolute altitude ``goal_altitude + z`` is below zero
+    * ``r3 = -a2`` where ``z < ground_z``: below the ground, with ``z`` relative to the goal
 
     Attributes
     ----------
@@ -47,14 +47,16 @@ class Reward:
     equilibrium_bonus : a1
     ground_penalty : a2
     equilibrium_radius : eps, on the Euclidean norm of F(s) (mixed units, as in the paper)
-    goal_altitude : altitude of the goal above ground [m] assumed for the relative samples
+    ground_z : height [m] of the penalty's threshold relative to the goal. The paper leaves it
+        open; 0.11 m is the value under which learning reproduces the paper's published psi
+        (docs/method.md, "The ground penalty").
     """
 
     weights: tuple[float, float, float] = (10000.0, 750.0, 1.0)
     equilibrium_bonus: float = 14.0
     ground_penalty: float = 10000.0
     equilibrium_radius: float = 0.05
-    goal_altitude: float = 0.0
+    ground_z: float = 0.11
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
         """Reward of each state, shape (...,)."""
@@ -63,7 +65,7 @@ class Reward:
         r1 = -f[..., 0]
         at_rest = np.linalg.norm(f, axis=-1) < self.equilibrium_radius
         r2 = np.where(at_rest, self.equilibrium_bonus, -f[..., 2])
-        r3 = np.where(self.goal_altitude + s[..., 2] < 0.0, -self.ground_penalty, 0.0)
+        r3 = np.where(s[..., 2] < self.ground_z, -self.ground_penalty, 0.0)
         c1, c2, c3 = self.weights
         return c1 * r1 + c2 * r2 + c3 * r3
 

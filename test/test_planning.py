@@ -31,11 +31,8 @@ def test_from_minus_two_arrives_swing_free_with_every_psi():
     assert np.all(result.arrival_time < 10.0)
     assert np.all(swing_deg(result.final_states()) < 1.0)
     swings = result.max_swing_deg()
-    assert swings[0] < 15.0, f'mean psi: max swing {swings[0]:.2f} deg'
-    # Every trial's psi swings the load 14.5-15.7 deg on the way: the 15 deg bar sits in the
-    # middle of the method's spread (docs/method.md, "Maximum swing"). This guards the spread.
-    assert np.all(swings < 16.0), f'worst max swing {swings.max():.2f} deg'
-    assert np.median(swings[1:]) < 15.1
+    worst = int(np.argmax(swings))
+    assert np.all(swings < 15.0), f'psi row {worst}: max swing {swings[worst]:.2f} deg'
 
 
 def test_every_random_start_inside_the_box_arrives():

@@ -27,11 +27,15 @@ def test_features_are_the_squared_block_norms():
 def test_reward_terms():
     r = Reward()
     at_goal = np.zeros(10)
-    assert r(at_goal) == pytest.approx(750 * 14)  # equilibrium bonus
+    # Equilibrium bonus; the ground penalty's threshold (ground_z = 0.11 m) lies above the goal.
+    assert r(at_goal) == pytest.approx(750 * 14 - 10000)
+    assert Reward(ground_z=0.0)(at_goal) == pytest.approx(750 * 14)
     s = make_state((0.5, 0, 0.2), swing=(0.1, 0.0), swing_rate=(1.0, 0.0))
     assert r(s) == pytest.approx(-10000 * 0.29 - 750 * 0.01)
     below = make_state((0.5, 0, -0.2), swing=(0.1, 0.0), swing_rate=(1.0, 0.0))
     assert r(below) == pytest.approx(r(s) - 10000)  # the ground penalty
+    just_under, just_over = make_state((0, 0, 0.109)), make_state((0, 0, 0.111))
+    assert r(just_over) - r(just_under) == pytest.approx(10000, rel=1e-3)
 
 
 def test_value_function_refuses_a_non_negative_psi():
