@@ -28,6 +28,12 @@ from ros_harness import NodeProcess, Probe  # noqa: E402
 from swingfree_core.flightlog import read_flight_log  # noqa: E402
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process so far [s] (Linux /proc)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--minutes', type=float, default=10.0)
@@ -45,12 +51,17 @@ def main() -> None:
     planner = NodeProcess('planner_node', '/rec', {'log_dir': str(logs),
                                                   'log_after_arrival': 0.5},
                           out / 'planner.log')
-    probe = Probe('/rec')
+    # The client takes no poses: a mission script does not, and a Python subscriber to the
+    # 1000 Hz stream would be a third process loading the two cores.
+    probe = Probe('/rec', poses=False)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 30.0)
         floor = subprocess.Popen([sys.executable, '-c', FLOOR, str(seconds),
                                   str(out / 'floor.txt')])
         n0 = len(probe.setpoints)
+        pids = {'sim_vehicle': sim.proc.pid, 'planner_node': planner.proc.pid,
+                'client': os.getpid()}
+        cpu0 = {name: cpu_seconds(pid) for name, pid in pids.items()}
         t_end = time.monotonic() + seconds
         goals, k, flights, done = [(1.0, 1.0, 1.0), (-1.0, -1.0, 1.5)], 0, 0, 0
 
@@ -64,6 +75,8 @@ def main() -> None:
             probe.spin_until(lambda d=done: arrived_after(d) or time.monotonic() > t_end, 30.0)
             done = max([s['plan_id'] for s in probe.events('arrived')] or [0])
             k += 1
+        cpu = {name: round(100 * (cpu_seconds(pid) - cpu0[name]) / seconds, 1)
+               for name, pid in pids.items()}
         floor.wait(60)
 
         def settled():
@@ -71,6 +84,7 @@ def main() -> None:
             beat = probe.last_status(heartbeat=True)
             stats = beat['log_stats'] if beat else {}
             return (stats.get('files') == flights and stats.get('backlog') == 0
+                    and stats.get('open') is False
                     and stats.get('written', 0) + stats.get('dropped', 0) == stats['queued']
                     and arrived_after(flights - 1))
 
@@ -78,7 +92,6 @@ def main() -> None:
         beat = probe.last_status(heartbeat=True)
         stamps = np.array([s[1] for s in probe.setpoints[n0:]])
         stamps = stamps[stamps <= stamps[0] + seconds]
-        received_by_probe = len(probe.vehicle)
     finally:
         probe.destroy_node()
         planner.stop()
@@ -97,11 +110,11 @@ def main() -> None:
         'node_poses_received': beat['poses_received'],
         'pose_rate_received_hz': round(beat['poses_received'] / 2 / seconds, 1),
         'poses_per_intake_wake': round(beat['poses_received'] / max(beat['mocap_wakes'], 1), 2),
-        'probe_vehicle_poses_received': received_by_probe,
         'recorder': beat['log_stats'], 'messages_in_files': in_files,
         'poses_in_files': poses_in_files,
         'setpoint_stream_received': node_stats,
         'stream_thread_own_count': beat['stream'], 'floor_sleep_loop': floor_stats,
+        'cpu_percent_of_one_core': cpu,
         'p99_ratio_node_over_floor': round(node_stats['abs_dev_ms_p99']
                                            / max(floor_stats['abs_dev_ms_p99'], 1e-6), 2),
     }, indent=1))

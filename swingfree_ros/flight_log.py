@@ -124,7 +124,8 @@ class FlightRecorder:
 
     def stats(self) -> dict:
         return {'queued': self.queued, 'written': self.written, 'dropped': self.dropped,
-                'files': len(self.files_written), 'backlog': self._queue.qsize()}
+                'files': len(self.files_written), 'backlog': self._queue.qsize(),
+                'open': self._plan_id is not None}
 
     @property
     def enabled(self) -> bool:

@@ -38,7 +38,7 @@ from .flight_log import FlightRecorder
 from .params import declare_parameters, default_psi_file
 from .pose_intake import PoseIntake
 from .runner import run_node
-from .stream import SetpointStream
+from .stream import FixedRateLoop
 
 __all__ = ['PlannerNode', 'main']
 
@@ -123,7 +123,7 @@ class PlannerNode(Node):
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines: a plan being computed in the
         # service callback cannot hold it back, and a late tick never shifts the next one.
-        self.stream = SetpointStream(1.0 / self.rate_hz, self._on_tick)
+        self.stream = FixedRateLoop(1.0 / self.rate_hz, self._on_tick, 'setpoint-stream')
         self.stream.start()
         self.intake.start()
         if self.recorder.error:

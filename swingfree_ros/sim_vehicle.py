@@ -8,6 +8,7 @@ optional noise, latency and dropouts. The physics is ``swingfree_core.vehicle_si
 from __future__ import annotations
 
 import sys
+import threading
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -21,6 +22,7 @@ from swingfree_core.vehicle_sim import MocapChannel, TrackingGains, TrackingVehi
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
 from .runner import run_node
+from .stream import FixedRateLoop
 
 __all__ = ['SimVehicleNode', 'main']
 
@@ -56,8 +58,12 @@ class SimVehicleNode(Node):
                                                  qos_profile_sensor_data)
         self.load_pub = self.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
+        self.lock = threading.Lock()  # setpoints arrive on the executor, ticks on the loop
         self.last_time = self.now()
-        self.create_timer(1.0 / p['mocap_rate_hz'], self._on_tick)
+        # Physics and mocap on a fixed-rate thread of their own: an executor timer at 1000 Hz
+        # costs more in rclpy's executor than in the simulation itself.
+        self.loop = FixedRateLoop(1.0 / p['mocap_rate_hz'], self._on_tick, 'mocap')
+        self.loop.start()
         self.get_logger().info(f"simulated vehicle at {p['initial_position']}, "
                                f"cable {p['cable_length']} m, mocap {p['mocap_rate_hz']} Hz")
 
@@ -71,13 +77,15 @@ class SimVehicleNode(Node):
             return
         _, position, velocity, acceleration, _ = setpoint_fields(msg)
         if np.all(np.isfinite(np.concatenate([position, velocity, acceleration]))):
-            self.vehicle.command(position, velocity, acceleration)
+            with self.lock:
+                self.vehicle.command(position, velocity, acceleration)
 
     def _on_tick(self) -> None:
         now = self.now()
-        self.vehicle.advance(now - self.last_time)
-        self.last_time = now
-        self.mocap.capture(now, self.vehicle.vehicle_position, self.vehicle.load_position)
+        with self.lock:
+            self.vehicle.advance(now - self.last_time)
+            self.last_time = now
+            self.mocap.capture(now, self.vehicle.vehicle_position, self.vehicle.load_position)
         for stamp, vehicle, load in self.mocap.deliver(now):
             self.vehicle_pub.publish(self._pose(stamp, vehicle))
             self.load_pub.publish(self._pose(stamp, load))
@@ -90,6 +98,10 @@ class SimVehicleNode(Node):
                                                                           for v in position)
         msg.pose.orientation.w = 1.0
         return msg
+
+    def destroy_node(self) -> None:
+        self.loop.stop()
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:

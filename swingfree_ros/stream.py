@@ -12,23 +12,23 @@ import sys
 import threading
 import time
 
-__all__ = ['SetpointStream']
+__all__ = ['FixedRateLoop']
 
 
-class SetpointStream:
+class FixedRateLoop:
     """Calls ``tick()`` every ``period`` seconds until :meth:`stop`."""
 
-    def __init__(self, period: float, tick) -> None:
+    def __init__(self, period: float, tick, name: str = 'fixed-rate-loop') -> None:
         self.period = float(period)
         self.tick = tick
         self.missed = 0
         self.ticks = 0
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name='setpoint-stream', daemon=True)
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
     def start(self) -> None:
         # A short GIL switch interval lets this thread in within ~0.5 ms even while another
-        # thread plans in pure Python (the default is 5 ms).
+        # thread runs pure Python (the default is 5 ms).
         sys.setswitchinterval(5e-4)
         self._thread.start()
 

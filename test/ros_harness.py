@@ -66,7 +66,7 @@ class NodeProcess:
 class Probe(Node):
     """Test-side node for one namespace: records setpoints, statuses, paths and poses."""
 
-    def __init__(self, namespace: str = '/') -> None:
+    def __init__(self, namespace: str = '/', poses: bool = True) -> None:
         super().__init__('test_probe', namespace=namespace)
         self.setpoints: list[tuple] = []   # (receive time, stamp, pos, vel, acc, tfs)
         self.statuses: list[dict] = []
@@ -75,8 +75,9 @@ class Probe(Node):
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 100)
         self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
         self.create_subscription(PathMsg, 'planned_path', self.paths.append, LATCHED)
-        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
-                                 qos_profile_sensor_data)
+        if poses:
+            self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
+                                     qos_profile_sensor_data)
         self.client = self.create_client(GetPlan, 'plan_to_waypoint')
 
     def _on_setpoint(self, msg) -> None:

@@ -3,6 +3,7 @@
 import random
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,10 +14,10 @@ from swingfree_core.metrics import ArrivalRule
 from swingfree_core.model import load_offset, make_state
 from swingfree_core.planning import GreedyPlanner
 from swingfree_core.supervisor import FlightSupervisor
-from swingfree_core.value import ValueFunction
-from swingfree_ros.stream import SetpointStream
+from swingfree_core.value import load_psi_file
+from swingfree_ros.stream import FixedRateLoop
 
-PLANNER = GreedyPlanner(ValueFunction([-111213.0, -1486.0, -350579.0, -1175.6]))
+PLANNER = GreedyPlanner(load_psi_file(Path(__file__).resolve().parents[1] / 'params/psi_3d.yaml'))
 FENCE = Geofence((-2.0, -2.0, 0.0), (2.0, 2.0, 2.5))
 START = make_state((-1.0, -1.0, 1.0))
 GOAL = np.array([1.0, 1.0, 1.0])
@@ -125,7 +126,7 @@ def test_delayed_ticks_never_stretch_the_flight():
         if rng.random() < 0.1:
             time.sleep(rng.uniform(0.0, 0.05))  # a late tick
 
-    stream = SetpointStream(0.02, tick)
+    stream = FixedRateLoop(0.02, tick)
     stream.start()
     deadline = time.monotonic() + plan.duration + 5.0
     while time.monotonic() < deadline and not any(
