@@ -31,7 +31,8 @@ def main() -> int:
     out = Path(os.environ.get('SWINGFREE_DEMO_OUT', REPO / 'out' / 'demo'))
     flights = out / 'flights'
     flights.mkdir(parents=True, exist_ok=True)
-    for old in flights.glob('*.mcap'):
+    # Each run shows its own flights only: drop the last run's logs and their plots.
+    for old in [*flights.glob('*.mcap'), *(out / 'compare').glob('*_compare.png')]:
         old.unlink()
     env = dict(os.environ)
     env.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))

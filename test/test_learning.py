@@ -41,6 +41,17 @@ def test_shipped_configs_are_table_one(name):
         assert config.trials == 40 and config.samples_at(0) == config.samples_at(299) == 200
     assert np.degrees(config.box_max[6]) == pytest.approx(10.0)
     assert config.box_max[8] == 10.0  # rad/s
+    assert config.reward.ground_z == 0.11 and config.reward.ground_penalty == 10000.0
+
+
+@pytest.mark.parametrize('key,message', [('goal_altitude', 'replaced in version 0.2.0'),
+                                         ('groundz', "unknown reward key.*'groundz'")])
+def test_a_config_with_an_old_or_misspelt_reward_key_says_which(tmp_path, key, message):
+    text = (PARAMS / 'train_3d.yaml').read_text().replace('ground_z:', f'{key}:')
+    path = tmp_path / 'old.yaml'
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message):
+        TrainingConfig.from_yaml(path)
 
 
 def test_a_short_trial_is_deterministic_and_ends_negative():
