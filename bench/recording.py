@@ -12,6 +12,7 @@ are compared with a plain sleep loop run beside it.
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -97,11 +98,19 @@ def main() -> None:
         planner.stop()
         sim.stop()
         rclpy.try_shutdown()
-    in_files, poses_in_files = 0, 0
+    # The simulated vehicle's own account (logged at shutdown): how many pose pairs it sent
+    # and how many of its 1 ms ticks it missed on the loaded machine.
+    found = re.search(r'mocap: (\d+) pose pairs published in ([\d.]+) s; (\d+) ticks, (\d+) '
+                      r'missed', (out / 'sim.log').read_text())
+    sim_account = (dict(zip(('pose_pairs_published', 'seconds', 'ticks', 'missed_ticks'),
+                            (int(found[1]), float(found[2]), int(found[3]), int(found[4]))))
+                   if found else None)
+    in_files, poses_in_files, covered_s = 0, 0, 0.0
     for f in sorted(logs.glob('*.mcap')):
         log = read_flight_log(f)
         in_files += log.message_count
         poses_in_files += len(log.vehicle) + len(log.load)
+        covered_s += sum(float(p[-1, 0] - p[0, 0]) for p in (log.vehicle, log.load) if len(p))
     floor_stats = period_stats(np.array([float(x) for x in
                                          (out / 'floor.txt').read_text().split()]))
     node_stats = period_stats(stamps)
@@ -112,6 +121,8 @@ def main() -> None:
         'poses_per_intake_wake': round(beat['poses_received'] / max(beat['mocap_wakes'], 1), 2),
         'recorder': beat['log_stats'], 'messages_in_files': in_files,
         'poses_in_files': poses_in_files,
+        'poses_in_files_per_second_of_flight_per_body': round(poses_in_files / covered_s, 1),
+        'sim_vehicle': sim_account,
         'setpoint_stream_received': node_stats,
         'stream_thread_own_count': beat['stream'], 'floor_sleep_loop': floor_stats,
         'cpu_percent_of_one_core': cpu,

@@ -96,12 +96,12 @@ class TrainingConfig:
 def _reward_from_dict(spec: dict) -> Reward:
     spec = dict(spec)
     if 'goal_altitude' in spec:
-        raise ValueError("reward.goal_altitude was replaced in version 0.2.0 by "
-                         "reward.ground_z = -goal_altitude (the penalty fires where z < ground_z)")
+        raise ValueError('reward.goal_altitude was replaced in version 0.2.0 by '
+                         'reward.ground_z = -goal_altitude (the penalty fires where z < ground_z)')
     known = set(Reward.__dataclass_fields__)
     unknown = sorted(set(spec) - known)
     if unknown:
-        raise ValueError(f"unknown reward key(s) {unknown}; known: {sorted(known)}")
+        raise ValueError(f'unknown reward key(s) {unknown}; known: {sorted(known)}')
     if 'weights' in spec:
         spec['weights'] = tuple(float(w) for w in spec['weights'])
     return Reward(**spec)

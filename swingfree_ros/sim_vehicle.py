@@ -59,7 +59,8 @@ class SimVehicleNode(Node):
         self.load_pub = self.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
         self.lock = threading.Lock()  # setpoints arrive on the executor, ticks on the loop
-        self.last_time = self.now()
+        self.published = 0  # pose pairs
+        self.started = self.last_time = self.now()
         # Physics and mocap on a fixed-rate thread of their own: an executor timer at 1000 Hz
         # costs more in rclpy's executor than in the simulation itself.
         self.loop = FixedRateLoop(1.0 / p['mocap_rate_hz'], self._on_tick, 'mocap')
@@ -89,6 +90,7 @@ class SimVehicleNode(Node):
         for stamp, vehicle, load in self.mocap.deliver(now):
             self.vehicle_pub.publish(self._pose(stamp, vehicle))
             self.load_pub.publish(self._pose(stamp, load))
+            self.published += 1
 
     def _pose(self, stamp: float, position: np.ndarray) -> PoseStamped:
         msg = PoseStamped()
@@ -101,6 +103,9 @@ class SimVehicleNode(Node):
 
     def destroy_node(self) -> None:
         self.loop.stop()
+        self.get_logger().info(f'mocap: {self.published} pose pairs published in '
+                               f'{self.now() - self.started:.1f} s; {self.loop.ticks} ticks, '
+                               f'{self.loop.missed} missed')
         super().destroy_node()
 
 
