@@ -17,6 +17,7 @@ demo: $(STAMP)
 	$(PY) -m swingfree_ros.demo
 
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 lint: $(STAMP)
