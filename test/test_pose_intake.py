@@ -104,3 +104,15 @@ def test_a_failing_handler_is_reported_and_the_intake_goes_on(node):
     assert good == [2.0, 4.0]
     assert len(errors) == 2 and all('boom' in repr(e) for e in errors)
     intake.stop()
+
+
+def test_remapping_applies_to_the_intake_subscriptions(node):
+    remapped = rclpy.create_node('intake_remap', namespace='/intake', cli_args=[
+        '--ros-args', '-r', 'a/pose:=/vrpn_mocap/quad/pose'])
+    try:
+        intake = PoseIntake(remapped, PoseStamped, {'a': 'a/pose', 'b': 'b/pose'}, RELIABLE,
+                            lambda d, k: None)
+        assert intake.topic_names == {'a': '/vrpn_mocap/quad/pose', 'b': '/intake/b/pose'}
+        intake.stop()
+    finally:
+        remapped.destroy_node()
