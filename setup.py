@@ -17,7 +17,10 @@ setup(
         (f'share/{PACKAGE}/params', glob('params/*.yaml')),
         (f'share/{PACKAGE}/launch', glob('launch/*.py')),
     ],
-    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'tqdm', 'matplotlib'],
+    # The runtime section of requirements.txt (which pins the versions), less the ROS packages
+    # that a ROS install provides; test/test_install_metadata.py keeps the two in step.
+    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'mcap', 'mcap-ros2-support',
+                      'lz4', 'zstandard', 'matplotlib', 'tqdm'],
     zip_safe=True,
     maintainer='swingfree maintainers',
     maintainer_email='maintainers@swingfree.invalid',

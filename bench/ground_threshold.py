@@ -21,10 +21,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from swingfree_core.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
-from swingfree_core.model import PaperModel, make_state  # noqa: E402
-from swingfree_core.planning import FINE_GRID, GreedyPlanner, rollout  # noqa: E402
-from swingfree_core.value import Reward, ValueFunction  # noqa: E402
+from swingfree_core.dynamics.models import PaperModel  # noqa: E402
+from swingfree_core.dynamics.state import make_state  # noqa: E402
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout  # noqa: E402
+from swingfree_core.planning.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
+from swingfree_core.planning.value import Reward, ValueFunction  # noqa: E402
 
 BASE = TrainingConfig.from_yaml(Path(__file__).resolve().parents[1] / 'params/train_3d.yaml')
 # The paper's mean psi as printed (-86290, -350350, -1430, -1160), put in our feature order.

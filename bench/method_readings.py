@@ -15,11 +15,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from swingfree_core.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
-from swingfree_core.metrics import swing_deg  # noqa: E402
-from swingfree_core.model import PaperModel, make_state  # noqa: E402
-from swingfree_core.planning import GreedyPlanner, rollout  # noqa: E402
-from swingfree_core.value import Reward, ValueFunction  # noqa: E402
+from swingfree_core.dynamics.models import PaperModel  # noqa: E402
+from swingfree_core.dynamics.state import (
+    make_state,  # noqa: E402
+    swing_deg,  # noqa: E402
+)
+from swingfree_core.planning.greedy import GreedyPlanner, rollout  # noqa: E402
+from swingfree_core.planning.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
+from swingfree_core.planning.value import Reward, ValueFunction  # noqa: E402
 
 BASE = TrainingConfig.from_yaml(Path(__file__).resolve().parents[1] / 'params/train_3d.yaml')
 DEG = np.pi / 180

@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from node_timing import FLOOR, period_stats  # noqa: E402
 from ros_harness import NodeProcess, Probe  # noqa: E402
 
-from swingfree_core.flightlog import read_flight_log  # noqa: E402
+from swingfree_core.logs.reader import read_flight_log  # noqa: E402
 
 
 def cpu_seconds(pid: int) -> float:

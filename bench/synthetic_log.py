@@ -16,9 +16,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rclpy.serialization import serialize_message  # noqa: E402
 
-from swingfree_core.model import load_offset  # noqa: E402
+from swingfree_core.dynamics.state import load_offset  # noqa: E402
 from swingfree_ros.conversions import make_path, make_setpoint  # noqa: E402
-from swingfree_ros.flight_log import _FlightFile  # noqa: E402
+from swingfree_ros.flight_recorder import _FlightFile  # noqa: E402
 
 
 def pose(t, p):
@@ -71,8 +71,8 @@ def main() -> None:
     if args.out.exists():
         args.out.unlink()
     info = write(args.out, args.minutes)
-    from swingfree_core.compare import compare_flight
-    from swingfree_core.flightlog import read_flight_log
+    from swingfree_core.evaluation.compare import compare_flight
+    from swingfree_core.logs.reader import read_flight_log
     times = []
     for _ in range(3):
         t = time.perf_counter()

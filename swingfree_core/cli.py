@@ -14,13 +14,17 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .actions import ActionGrid
-from .metrics import ArrivalRule, trajectory_metrics
-from .model import LoadParams, make_model, make_state
-from .planning import GreedyPlanner, rollout
+from .defaults import ACTION_STEP_M_S2, CABLE_LENGTH_M, MAX_DURATION_S
+from .dynamics.models import SIMULATOR_NAMES, make_model
+from .dynamics.state import LoadParams, make_state
+from .errors import ConfigError, SwingfreeError
+from .evaluation.trajectory_csv import write_trajectory_csv
+from .planning.actions import ActionGrid
+from .planning.arrival import ArrivalRule
+from .planning.greedy import GreedyPlanner, rollout
+from .planning.psi_file import load_psi_file
+from .planning.summary import TrajectorySummary
 from .resources import params_dir
-from .trajectory_io import write_trajectory_csv
-from .value import PsiFileError, load_psi_file
 
 __all__ = ['main']
 
@@ -60,11 +64,12 @@ def _add_plan(sub) -> None:
                    metavar=('VX', 'VY', 'VZ'), help='start velocity [m/s]')
     p.add_argument('--swing', nargs=2, type=float, default=(0.0, 0.0),
                    metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
-    p.add_argument('--simulator', choices=('paper', 'noisy', 'pendulum'), default='paper')
+    p.add_argument('--simulator', choices=SIMULATOR_NAMES, default='paper')
     p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
-    p.add_argument('--action-step', type=float, default=0.05, help='action grid step [m/s^2]')
-    p.add_argument('--max-duration', type=float, default=15.0, help='[s]')
-    p.add_argument('--cable-length', type=float, default=0.62, help='[m]')
+    p.add_argument('--action-step', type=float, default=ACTION_STEP_M_S2,
+                   help='action grid step [m/s^2]')
+    p.add_argument('--max-duration', type=float, default=MAX_DURATION_S, help='[s]')
+    p.add_argument('--cable-length', type=float, default=CABLE_LENGTH_M, help='[m]')
     p.add_argument('--brute-force', action='store_true',
                    help='enumerate every action (slow reference)')
     p.add_argument('--out', type=Path, help='write the trajectory as CSV')
@@ -73,7 +78,7 @@ def _add_plan(sub) -> None:
 
 
 def _add_evaluate(sub) -> None:
-    from .experiments import EXPERIMENTS
+    from .evaluation.reports import EXPERIMENTS
     p = sub.add_parser('evaluate', help="reproduce the paper's experiments")
     p.add_argument('--experiment', required=True, choices=sorted(EXPERIMENTS))
     p.add_argument('--trials', type=int, default=None, help='use the first N trials only')
@@ -112,13 +117,13 @@ def _add_bench(sub) -> None:
 def _cmd_train(args) -> int:
     from tqdm import tqdm
 
-    from .learning import TrainingConfig, train, with_overrides
-    from .training_io import save_training
+    from .planning.learning import TrainingConfig, train, with_overrides
+    from .planning.training_io import save_training
 
     try:
         config = TrainingConfig.from_yaml(args.config)
     except (OSError, KeyError, TypeError, ValueError) as exc:
-        raise PsiFileError(f'{args.config}: bad training config: {exc}') from None
+        raise ConfigError(f'{args.config}: bad training config: {exc}') from None
     if args.iterations:
         config = with_overrides(config, iterations=args.iterations)
     trials = args.trials or config.trials
@@ -133,7 +138,7 @@ def _cmd_train(args) -> int:
         np.savez_compressed(args.history, history=histories,
                             seeds=np.array([r.seed for r in results]))
     if args.plot:
-        from .plots import plot_convergence
+        from .evaluation.plots import plot_convergence
         plot_convergence(args.plot, histories, f'AVI {config.name}')
     if args.json:
         print(json.dumps(summary))
@@ -155,12 +160,14 @@ def _cmd_plan(args) -> int:
     arrival = ArrivalRule.for_load(load)
     result = rollout(planner, simulator, start[None], args.max_duration, arrival)
     states, actions = result.trajectory(0)
-    summary = trajectory_metrics(states, result.reached[0], result.tau).as_dict()
+    summary = TrajectorySummary.of_states(states, result.tau, bool(result.reached[0])).as_dict(
+        'reached', 'arrival_time_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',
+        'steps')
     if args.out:
         write_trajectory_csv(args.out, states, actions, result.tau, np.asarray(args.goal))
         summary['csv'] = str(args.out)
     if args.plot:
-        from .plots import plot_trajectory
+        from .evaluation.plots import plot_trajectory
         plot_trajectory(args.plot, states, actions, result.tau,
                         title=f'greedy plan from {tuple(args.start)} ({args.simulator})')
         summary['plot'] = str(args.plot)
@@ -175,7 +182,7 @@ def _cmd_plan(args) -> int:
 def _cmd_evaluate(args) -> int:
     from tqdm import tqdm
 
-    from .experiments import EXPERIMENTS, run_experiment
+    from .evaluation.reports import EXPERIMENTS, run_experiment
     with tqdm(total=EXPERIMENTS[args.experiment][1], desc=args.experiment, unit='part',
               disable=args.json or None) as bar:
         result = run_experiment(args.experiment, args, args.out, progress=bar.update)
@@ -198,7 +205,7 @@ def _flight_sources(paths: list[Path]) -> list[Path]:
         if path.is_dir() and not (path / 'metadata.yaml').exists():
             found = sorted(path.glob('*.mcap'))
             if not found:
-                raise ValueError(f'{path}: no .mcap flight logs in this directory')
+                raise ConfigError(f'{path}: no .mcap flight logs in this directory')
             out += found
         else:
             out.append(path)
@@ -206,9 +213,9 @@ def _flight_sources(paths: list[Path]) -> list[Path]:
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare_flight
-    from .flightlog import read_flight_log
-    from .plots import plot_flight_comparison
+    from .evaluation.compare import compare_flight
+    from .evaluation.plots import plot_flight_comparison
+    from .logs.reader import read_flight_log
     results = []
     for flight in _flight_sources(args.flights):
         comparison = compare_flight(read_flight_log(flight, setpoints=False))
@@ -248,9 +255,9 @@ def _num(value, width: int) -> str:
 
 
 def _cmd_recover(args) -> int:
-    from .flightlog import recover
+    from .logs.recover import recover
     if args.out.exists():
-        raise ValueError(f'{args.out} exists; choose another --out')
+        raise ConfigError(f'{args.out} exists; choose another --out')
     result = recover(args.file, args.out)
     if args.json:
         print(json.dumps(result))
@@ -262,7 +269,7 @@ def _cmd_recover(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import run_benchmarks
+    from .evaluation.speed import run_benchmarks
     report = run_benchmarks(brute_steps=args.brute_steps,
                             training_iterations=args.training_iterations)
     if args.json:
@@ -295,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except (PsiFileError, ValueError, OSError) as exc:
+    except (SwingfreeError, OSError) as exc:
         print(f'swingfree {args.command}: error: {exc}', file=sys.stderr)
         return 2
 

@@ -1,4 +1,8 @@
-"""Messages to numpy and back: the only place where swingfree_ros touches message fields."""
+"""Messages to numpy and back: the only place where swingfree_ros builds message fields.
+
+Reading a message's fields is :mod:`swingfree_core.logs.messages`, shared with the log reader,
+so a setpoint or a stamp is decoded the same way live and in replay.
+"""
 
 from __future__ import annotations
 
@@ -8,30 +12,32 @@ from geometry_msgs.msg import PoseStamped, Transform, Twist
 from nav_msgs.msg import Path
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-__all__ = ['stamp_to_seconds', 'seconds_to_stamp', 'pose_position', 'make_path',
+from swingfree_core.logs.messages import (
+    pose_fields,
+    seconds_to_sec_nanosec,
+    setpoint_fields,
+    stamp_seconds,
+)
+
+__all__ = ['stamp_seconds', 'seconds_to_stamp', 'pose_position', 'make_path',
            'make_setpoint', 'setpoint_fields', 'SETPOINT_JOINT']
 
 SETPOINT_JOINT = 'base_link'
 
 
-def stamp_to_seconds(stamp: Time) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
-
-
 def seconds_to_stamp(t: float) -> Time:
-    sec = int(np.floor(t))
-    return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+    sec, nanosec = seconds_to_sec_nanosec(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def _duration(t: float) -> Duration:
-    sec = int(np.floor(t))
-    return Duration(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+    sec, nanosec = seconds_to_sec_nanosec(t)
+    return Duration(sec=sec, nanosec=nanosec)
 
 
 def pose_position(msg: PoseStamped) -> tuple[float, np.ndarray, str]:
     """(stamp [s], position (3,) [m], frame id) of a PoseStamped."""
-    p = msg.pose.position
-    return stamp_to_seconds(msg.header.stamp), np.array([p.x, p.y, p.z]), msg.header.frame_id
+    return pose_fields(msg)
 
 
 def make_path(frame_id: str, t0: float, tau: float, positions: np.ndarray) -> Path:
@@ -67,13 +73,3 @@ def make_setpoint(frame_id: str, now: float, position, velocity, acceleration,
     point.time_from_start = _duration(max(time_from_start, 0.0))
     msg.points = [point]
     return msg
-
-
-def setpoint_fields(msg: MultiDOFJointTrajectory):
-    """(stamp [s], position, velocity, acceleration, time_from_start [s]) of a setpoint."""
-    point = msg.points[0]
-    t, v, a = point.transforms[0].translation, point.velocities, point.accelerations
-    vel = np.array([v[0].linear.x, v[0].linear.y, v[0].linear.z]) if v else np.zeros(3)
-    acc = np.array([a[0].linear.x, a[0].linear.y, a[0].linear.z]) if a else np.zeros(3)
-    tfs = point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec
-    return (stamp_to_seconds(msg.header.stamp), np.array([t.x, t.y, t.z]), vel, acc, tfs)

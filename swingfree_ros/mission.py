@@ -26,25 +26,33 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
-from swingfree_core.model import swing_angles_from_positions
+from swingfree_core.dynamics.state import angles_swing_deg, swing_angles_from_positions
+from swingfree_core.errors import SwingfreeError
 
-from .conversions import pose_position
+from .conversions import pose_position, stamp_seconds
 from .planner_node import STATUS_QOS
 from .runner import spin_until
 
 __all__ = ['MissionClient', 'load_waypoints', 'main']
 
 
-def _stamp(pose: PoseStamped) -> float:
-    return pose_position(pose)[0]
-
-
 def load_waypoints(path: str | Path) -> tuple[str, np.ndarray]:
     """(frame id, waypoints (n, 3) [m]) of a mission file."""
-    doc = yaml.safe_load(Path(path).read_text())
-    points = np.asarray(doc['waypoints'], float)
-    if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
-        raise ValueError(f'{path}: waypoints must be a list of [x, y, z]')
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except OSError as exc:
+        raise SwingfreeError(f'{path}: cannot read the mission file: {exc.strerror}') from None
+    except yaml.YAMLError:
+        raise SwingfreeError(f'{path}: not valid YAML') from None
+    if not isinstance(doc, dict) or 'waypoints' not in doc:
+        raise SwingfreeError(f"{path}: expected a mapping with a 'waypoints' list")
+    try:
+        points = np.asarray(doc['waypoints'], float)
+    except (TypeError, ValueError):
+        points = np.zeros(0)
+    if points.ndim != 2 or points.shape[1:] != (3,) or not len(points) \
+            or not np.all(np.isfinite(points)):
+        raise SwingfreeError(f'{path}: waypoints must be a non-empty list of finite [x, y, z]')
     return str(doc.get('frame_id', 'world')), points
 
 
@@ -78,8 +86,7 @@ class MissionClient(Node):
     def swing_deg(self) -> float:
         if self.vehicle is None or self.load is None:
             return float('nan')
-        return float(np.degrees(np.linalg.norm(
-            swing_angles_from_positions(self.vehicle, self.load))))
+        return float(angles_swing_deg(swing_angles_from_positions(self.vehicle, self.load)))
 
     def fly_to(self, frame_id: str, waypoint: np.ndarray, hold: float,
                timeout: float = 30.0) -> dict:
@@ -111,7 +118,8 @@ class MissionClient(Node):
         swings = []
         self.spin_until(lambda: swings.append(self.swing_deg()) and False, hold)
         return {'waypoint': waypoint.tolist(), 'ok': True,
-                'planned_duration_s': round(_stamp(path.poses[-1]) - _stamp(path.poses[0]), 2),
+                'planned_duration_s': round(stamp_seconds(path.poses[-1].header.stamp)
+                                            - stamp_seconds(path.poses[0].header.stamp), 2),
                 'flight_time_s': round(flight_time, 2), 'final_distance_m': round(distance, 4),
                 'residual_swing_deg': round(float(np.nanmax(swings)), 3)}
 
@@ -125,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     args, ros_args = parser.parse_known_args(argv)
     try:
         frame_id, waypoints = load_waypoints(args.waypoints)
-    except (OSError, KeyError, ValueError, yaml.YAMLError) as exc:
+    except SwingfreeError as exc:
         print(f'mission: error: {exc}', file=sys.stderr)
         return 2
     rclpy.init(args=ros_args)

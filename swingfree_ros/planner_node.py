@@ -7,7 +7,6 @@ messages. Interface: see the README's table.
 
 from __future__ import annotations
 
-import json
 import math
 import struct
 import sys
@@ -23,18 +22,23 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core import __version__
-from swingfree_core.actions import ActionGrid
-from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
-from swingfree_core.flight import Geofence, PlanningError, check_finite, plan_flight, predict
-from swingfree_core.flightlog import decode_pose_stamped
-from swingfree_core.metrics import ArrivalRule
-from swingfree_core.model import LoadParams, PaperModel
-from swingfree_core.planning import GreedyPlanner
-from swingfree_core.supervisor import FlightSupervisor
-from swingfree_core.value import PsiFileError, load_psi_file
+from swingfree_core import defaults as d
+from swingfree_core.dynamics.estimation import MocapStateEstimator
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.dynamics.state import STATE_DIM, LoadParams, P, V
+from swingfree_core.errors import SwingfreeError
+from swingfree_core.flight.events import FlightState, StatusEvent
+from swingfree_core.flight.geofence import Geofence, PlanningError, check_finite
+from swingfree_core.flight.plan import plan_flight, predict
+from swingfree_core.flight.supervisor import FlightSupervisor
+from swingfree_core.logs.cdr import decode_pose_stamped
+from swingfree_core.planning.actions import ActionGrid
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.greedy import GreedyPlanner
+from swingfree_core.planning.psi_file import load_psi_file
 
 from .conversions import make_path, make_setpoint, pose_position
-from .flight_log import FlightRecorder
+from .flight_recorder import FlightRecorder
 from .params import declare_parameters, default_psi_file
 from .pose_intake import PoseIntake
 from .runner import run_node
@@ -52,18 +56,20 @@ PARAMETERS = {
     'psi_file': ('', 'psi file (YAML) of the learned value function; empty: the installed '
                      'params/psi_3d.yaml'),
     'psi_trial': ('mean', "which psi of the file: 'mean' or a trial index"),
-    'cable_length': (0.62, 'cable length from attachment point to load centre [m]'),
-    'action_step': (0.05, 'spacing of the acceleration grid (-3..3 m/s^2 per axis) [m/s^2]'),
-    'rate_hz': (50.0, 'setpoint stream rate [Hz]; also the planning step'),
-    'max_duration': (15.0, 'longest plan accepted [s]'),
-    'arrival_radius': (0.05, 'default arrival radius when the request tolerance is 0 [m]'),
+    'cable_length': (d.CABLE_LENGTH_M, 'cable length from attachment point to load centre [m]'),
+    'action_step': (d.ACTION_STEP_M_S2,
+                    'spacing of the acceleration grid (-3..3 m/s^2 per axis) [m/s^2]'),
+    'rate_hz': (1.0 / d.TAU_S, 'setpoint stream rate [Hz]; also the planning step'),
+    'max_duration': (d.MAX_DURATION_S, 'longest plan accepted [s]'),
+    'arrival_radius': (d.ARRIVAL_RADIUS_M,
+                       'default arrival radius when the request tolerance is 0 [m]'),
     'geofence_min': ([-2.0, -2.0, 0.0], 'geofence lower corner (x, y, z), frame_id [m]'),
     'geofence_max': ([2.0, 2.0, 2.5], 'geofence upper corner (x, y, z), frame_id [m]'),
-    'frame_id': ('world', 'frame of goals, mocap poses and setpoints (ENU, z up)'),
+    'frame_id': (d.FRAME_ID, 'frame of goals, mocap poses and setpoints (ENU, z up)'),
     'mocap_timeout': (0.1, 'mocap older than this is stale: no plan from it [s]'),
     'velocity_window': (0.05, 'history used to estimate velocities and swing rates [s]'),
     'log_dir': ('', 'directory for one MCAP flight log per plan; empty: no logging'),
-    'log_after_arrival': (3.0, 'keep recording a flight this long after arrival [s]'),
+    'log_after_arrival': (d.HOLD_S, 'keep recording a flight this long after arrival [s]'),
     'replan_lead': (0.1, 'a new plan takes over this long after its request, from the state '
                          'then commanded; longer than planning takes [s]'),
 }
@@ -127,8 +133,8 @@ class PlannerNode(Node):
         self.stream.start()
         self.intake.start()
         if self.recorder.error:
-            self._publish_status({'state': 'idle', 'plan_id': 0,
-                                  'reason': f'flight logging disabled: {self.recorder.error}'})
+            self._publish_status(StatusEvent(FlightState.IDLE, 0, 'flight logging disabled: '
+                                             f'{self.recorder.error}', self.now()))
         self.get_logger().info(
             f'planning with {self.value.source}, psi={self.value.psi.round(1).tolist()}, '
             f'{self.planner.grid.size} actions, {self.rate_hz:g} Hz, frame {self.frame_id}')
@@ -181,31 +187,32 @@ class PlannerNode(Node):
     def _on_heartbeat(self) -> None:
         self.recorder.poll()
         with self.lock:
-            state = {'state': self.supervisor.state, 'plan_id': self.supervisor.plan_id,
-                     'reason': self.supervisor.reason, 'stamp': round(self.now(), 6),
-                     'heartbeat': True, 'mocap_age_s': _finite(self.estimator.age(self.now())),
-                     'logging': self.recorder.error or ('on' if self.recorder.enabled
-                                                        else 'off'),
-                     'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
-                     'mocap_wakes': self.intake.wakes,
-                     'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}}
-        self._publish_status(state)
+            now = self.now()
+            status = self.supervisor.status(now, heartbeat=True, details={
+                'mocap_age_s': _finite(self.estimator.age(now)),
+                'logging': self.recorder.error or ('on' if self.recorder.enabled else 'off'),
+                'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
+                'mocap_wakes': self.intake.wakes,
+                'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}})
+        self._publish_status(status)
 
-    def _publish_status(self, status: dict) -> None:
-        msg = String(data=json.dumps(status))
+    def _publish_status(self, status: StatusEvent) -> None:
+        msg = String(data=status.to_json())
         self.status_pub.publish(msg)
         self.recorder.write(self.topics['status'], msg, self.now())
-        if status.get('state') == 'arrived' and not status.get('heartbeat'):
-            self.recorder.finish_flight(status.get('plan_id'), self.log_after_arrival)
-        elif status.get('state') == 'aborted':
-            self.recorder.finish_flight(status.get('plan_id'))
+        if status.heartbeat:
+            return
+        if status.state == FlightState.ARRIVED:
+            self.recorder.finish_flight(status.plan_id, self.log_after_arrival)
+        elif status.state == FlightState.ABORTED:
+            self.recorder.finish_flight(status.plan_id)
 
     # Planning -----------------------------------------------------------------------------
     def _on_plan_request(self, request: GetPlan.Request, response: GetPlan.Response):
         now = self.now()
         try:
             plan, fly, t0 = self._plan(request, now)
-        except (PlanningError, StateUnavailable, ValueError) as exc:
+        except SwingfreeError as exc:
             reason = str(exc)
             self.get_logger().error(f'plan_to_waypoint refused: {reason}')
             with self.lock:
@@ -216,7 +223,7 @@ class PlannerNode(Node):
             response.plan = Path()
             response.plan.header.frame_id = self.frame_id
             return response
-        path = make_path(self.frame_id, t0, plan.tau, plan.states[:, :3])
+        path = make_path(self.frame_id, t0, plan.tau, plan.states[:, P])
         response.plan = path
         if fly:
             load_path = make_path(self.frame_id, t0, plan.tau,
@@ -236,7 +243,7 @@ class PlannerNode(Node):
             self.recorder.write(self.topics['predicted_load_path'], load_path, t0)
             for event in events:
                 self._publish_status(event)
-            self.get_logger().info(f'plan {plan_id}: {plan.summary()}')
+            self.get_logger().info(f'plan {plan_id}: {plan.describe()}')
         return response
 
     def _plan(self, request: GetPlan.Request, now: float):
@@ -254,8 +261,8 @@ class PlannerNode(Node):
             if request.start.header.frame_id != self.frame_id:
                 raise PlanningError(f"start frame '{request.start.header.frame_id}' is not "
                                     f"'{self.frame_id}'")
-            start = np.zeros(10)
-            start[:3] = check_finite('start', pose_position(request.start)[1])
+            start = np.zeros(STATE_DIM)
+            start[P] = check_finite('start', pose_position(request.start)[1])
             plan = plan_flight(self.planner, start, goal, self.max_duration, arrival,
                                self.geofence)
             return plan, False, now
@@ -269,7 +276,7 @@ class PlannerNode(Node):
             accelerations = self.supervisor.accelerations(now, t_start, tau)
         start = predict(self.planner.model, measured, accelerations)
         if commanded is not None:
-            start[:3], start[3:6] = commanded.position, commanded.velocity
+            start[P], start[V] = commanded.position, commanded.velocity
         plan = plan_flight(self.planner, start, goal, self.max_duration, arrival, self.geofence)
         return plan, True, t_start
 
@@ -285,7 +292,7 @@ def _finite(x: float):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(PlannerNode, 'planner_node', args, fatal=(PsiFileError, ValueError))
+    return run_node(PlannerNode, 'planner_node', args, fatal=(SwingfreeError,))
 
 
 if __name__ == '__main__':

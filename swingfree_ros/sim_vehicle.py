@@ -2,7 +2,8 @@
 
 Stands in for the hardware: tracks ``setpoint`` like an autopilot in offboard mode, and
 publishes ``vehicle/pose`` and ``load/pose`` (geometry_msgs/PoseStamped, sensor-data QoS) with
-optional noise, latency and dropouts. The physics is ``swingfree_core.vehicle_sim``.
+optional noise, latency and dropouts. The physics is ``swingfree_core.dynamics.vehicle``, the
+mocap ``swingfree_core.dynamics.mocap``.
 """
 
 from __future__ import annotations
@@ -16,8 +17,11 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from swingfree_core.model import LoadParams
-from swingfree_core.vehicle_sim import MocapChannel, TrackingGains, TrackingVehicle
+from swingfree_core import defaults as d
+from swingfree_core.dynamics.mocap import MocapChannel
+from swingfree_core.dynamics.state import LoadParams
+from swingfree_core.dynamics.vehicle import TrackingGains, TrackingVehicle
+from swingfree_core.errors import SwingfreeError
 
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
@@ -29,17 +33,18 @@ __all__ = ['SimVehicleNode', 'main']
 PARAMETERS = {
     'initial_position': ([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]'),
     'initial_swing': ([0.0, 0.0], 'start load angles (phi, theta) [rad]'),
-    'cable_length': (0.62, 'cable length [m]'),
+    'cable_length': (d.CABLE_LENGTH_M, 'cable length [m]'),
     'mocap_rate_hz': (100.0, 'rate of the mocap poses [Hz]'),
-    'frame_id': ('world', 'frame of the poses and of the setpoints it accepts'),
+    'frame_id': (d.FRAME_ID, 'frame of the poses and of the setpoints it accepts'),
     'noise_std': (0.0, 'Gaussian noise on each mocap coordinate [m]'),
     'latency': (0.0, 'mocap delivery delay; stamps stay the capture time [s]'),
     'dropout': (0.0, 'probability that a mocap sample is lost'),
     'seed': (0, 'random seed of noise and dropouts'),
-    'kp': (12.0, 'position gain of the simulated autopilot [1/s^2]'),
-    'kd': (7.0, 'velocity gain of the simulated autopilot [1/s]'),
-    'lag': (0.03, 'first-order lag of the achieved acceleration [s]'),
-    'max_accel': (6.0, 'per-axis limit of the commanded acceleration [m/s^2]'),
+    'kp': (TrackingGains.kp, 'position gain of the simulated autopilot [1/s^2]'),
+    'kd': (TrackingGains.kd, 'velocity gain of the simulated autopilot [1/s]'),
+    'lag': (TrackingGains.lag, 'first-order lag of the achieved acceleration [s]'),
+    'max_accel': (TrackingGains.max_accel, 'per-axis limit of the commanded acceleration '
+                                           '[m/s^2]'),
 }
 
 
@@ -110,7 +115,7 @@ class SimVehicleNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(SimVehicleNode, 'sim_vehicle', args, fatal=(ValueError,))
+    return run_node(SimVehicleNode, 'sim_vehicle', args, fatal=(SwingfreeError,))
 
 
 if __name__ == '__main__':

@@ -5,11 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swingfree_core.actions import ActionGrid
-from swingfree_core.argmax import brute_force_argmax, exact_grid_argmax
-from swingfree_core.model import PaperModel
-from swingfree_core.planning import FINE_GRID, GreedyPlanner
-from swingfree_core.value import PsiBatch, ValueFunction
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.planning.actions import ActionGrid
+from swingfree_core.planning.argmax import brute_force_argmax, exact_grid_argmax
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner
+from swingfree_core.planning.value import PsiBatch, ValueFunction
 
 MODEL = PaperModel()
 PSI = ValueFunction([-99000.0, -1320.0, -316000.0, -1060.0])

@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from swingfree_core.baselines import (
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.dynamics.state import make_state, swing_deg
+from swingfree_core.evaluation.baselines import (
     LinearModel,
     cubic,
     dp_lqr,
@@ -13,9 +15,7 @@ from swingfree_core.baselines import (
     zv_shaper,
     zvd_shaper,
 )
-from swingfree_core.evaluation import hold
-from swingfree_core.metrics import swing_deg
-from swingfree_core.model import PaperModel, make_state
+from swingfree_core.evaluation.experiments import hold
 
 START = make_state((-2.0, -2.0, 1.0))
 

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from swingfree_core.metrics import ArrivalRule
+from swingfree_core.planning.arrival import ArrivalRule
 
 KEYS = ('arrival_time_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',
         'residual_swing_deg')

@@ -8,13 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swingfree_core.estimation import MocapStateEstimator, StateUnavailable
-from swingfree_core.flight import Geofence, PlanningError, plan_flight
-from swingfree_core.metrics import ArrivalRule
-from swingfree_core.model import load_offset, make_state
-from swingfree_core.planning import GreedyPlanner
-from swingfree_core.supervisor import FlightSupervisor
-from swingfree_core.value import load_psi_file
+from swingfree_core.dynamics.estimation import MocapStateEstimator, StateUnavailable
+from swingfree_core.dynamics.state import load_offset, make_state
+from swingfree_core.flight.geofence import Geofence, PlanningError
+from swingfree_core.flight.plan import plan_flight
+from swingfree_core.flight.supervisor import FlightSupervisor
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.greedy import GreedyPlanner
+from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_ros.stream import FixedRateLoop
 
 PLANNER = GreedyPlanner(load_psi_file(Path(__file__).resolve().parents[1] / 'params/psi_3d.yaml'))
@@ -75,15 +76,15 @@ def test_supervisor_holds_flies_preempts_and_arrives():
     np.testing.assert_allclose(mid.position, plan.sample(2.0).position)
     second = sup.start(plan, t0=12.0, now=12.0)
     events = sup.pop_events()
-    assert [e['state'] for e in events] == ['flying', 'aborted', 'flying']
-    assert events[1]['plan_id'] == first and second == first + 1
+    assert [e.state for e in events] == ['flying', 'aborted', 'flying']
+    assert events[1].plan_id == first and second == first + 1
     sup.setpoint(12.0 + plan.duration + 0.01)
     (arrived,) = sup.pop_events()
-    assert arrived['state'] == 'arrived' and arrived['plan_id'] == second
+    assert arrived.state == 'arrived' and arrived.plan_id == second
     np.testing.assert_allclose(sup.setpoint(100.0).position, plan.states[-1, :3])
     sup.refuse(101.0, 'goal frame wrong')
     (refused,) = sup.pop_events()
-    assert refused['refused'] and sup.state == 'arrived'
+    assert refused.refused and sup.state == 'arrived'
 
 
 def test_a_plan_handed_over_ahead_takes_over_at_its_time_zero():
@@ -97,13 +98,13 @@ def test_a_plan_handed_over_ahead_takes_over_at_its_time_zero():
     assert sup.pop_events() == [] and sup.plan_id == first
     np.testing.assert_allclose(sup.setpoint(5.95).position, plan.sample(0.95).position)
     sp = sup.setpoint(6.0)
-    assert [e['state'] for e in sup.pop_events()] == ['aborted', 'flying']
+    assert [e.state for e in sup.pop_events()] == ['aborted', 'flying']
     assert sup.plan_id == second
     np.testing.assert_allclose(sp.position, later.states[0, :3])
     third = sup.start(plan, t0=7.0, now=6.5)
     fourth = sup.start(later, t0=7.2, now=6.6)  # replaces the third before it began
     (dropped,) = sup.pop_events()
-    assert dropped['state'] == 'aborted' and dropped['plan_id'] == third
+    assert dropped.state == 'aborted' and dropped.plan_id == third
     sup.setpoint(7.3)
     assert sup.plan_id == fourth
 
@@ -130,10 +131,10 @@ def test_delayed_ticks_never_stretch_the_flight():
     stream.start()
     deadline = time.monotonic() + plan.duration + 5.0
     while time.monotonic() < deadline and not any(
-            e['state'] == 'arrived' for _, _, events in log for e in events):
+            e.state == 'arrived' for _, _, events in log for e in events):
         time.sleep(0.05)
     stream.stop()
-    arrivals = [now for now, _, events in log if any(e['state'] == 'arrived' for e in events)]
+    arrivals = [now for now, _, events in log if any(e.state == 'arrived' for e in events)]
     assert arrivals, 'the flight never ended'
     assert arrivals[0] - t0 == pytest.approx(plan.duration, abs=0.02 + 0.06)
     for now, sp, _ in log:

@@ -18,8 +18,9 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
-from swingfree_core.compare import compare_flight
-from swingfree_core.flightlog import LogError, read_flight_log
+from swingfree_core.evaluation.compare import compare_flight
+from swingfree_core.logs.reader import read_flight_log
+from swingfree_core.logs.records import LogError
 
 TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
           'status'}
@@ -261,7 +262,7 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
 
 
 def test_an_existing_file_is_never_overwritten(tmp_path):
-    from swingfree_ros.flight_log import _FlightFile, flight_file_name
+    from swingfree_ros.flight_recorder import _FlightFile, flight_file_name
     name = flight_file_name(3, time.time())
     assert name.endswith('Z_plan0003.mcap') and math.isfinite(float(name[9:15]))
     (tmp_path / name).write_bytes(b'precious')
@@ -297,7 +298,7 @@ def test_pose_decoding_matches_rclpy_serialization(frame):
     from geometry_msgs.msg import PoseStamped
     from rclpy.serialization import serialize_message
 
-    from swingfree_core.flightlog import decode_pose_stamped
+    from swingfree_core.logs.cdr import decode_pose_stamped
     msg = PoseStamped()
     msg.header.frame_id = frame
     msg.header.stamp.sec, msg.header.stamp.nanosec = 1797000000, 123456789

@@ -5,8 +5,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swingfree_core.learning import TrainingConfig, fit_psi, run_trial, train, with_overrides
-from swingfree_core.value import features, load_psi
+from swingfree_core.planning.learning import (
+    TrainingConfig,
+    fit_psi,
+    run_trial,
+    train,
+    with_overrides,
+)
+from swingfree_core.planning.psi_file import load_psi
+from swingfree_core.planning.value import features
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 

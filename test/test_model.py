@@ -3,13 +3,10 @@
 import numpy as np
 import pytest
 
-from swingfree_core.model import (
+from swingfree_core.dynamics.models import NoisyModel, PaperModel, PendulumModel, make_model
+from swingfree_core.dynamics.state import (
     LoadParams,
-    NoisyModel,
-    PaperModel,
-    PendulumModel,
     load_offset,
-    make_model,
     make_state,
     swing_angles_from_positions,
 )

@@ -216,8 +216,9 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
             for other in others:
                 rclpy.spin_once(other, timeout_sec=0.0)
         for ns, probe in probes.items():
-            end = probe.setpoints[-1][2]
-            assert math.dist(end, goals[ns]) < 0.06
+            # The status and the setpoint of the arrival tick travel on different topics.
+            assert probe.spin_until(
+                lambda p=probe, g=goals[ns]: math.dist(p.setpoints[-1][2], g) < 0.06, 5.0)
             assert math.dist(probe.vehicle[-1][1], goals[ns]) < 0.1
             assert len(probe.events('flying')) == 1
     finally:

@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swingfree_core.metrics import ArrivalRule, swing_deg
-from swingfree_core.model import PaperModel, PendulumModel, make_state
-from swingfree_core.planning import FINE_GRID, GreedyPlanner, rollout
-from swingfree_core.trajectory_io import read_trajectory_csv
-from swingfree_core.value import PsiBatch, ValueFunction, load_psi
+from swingfree_core.dynamics.models import PaperModel, PendulumModel
+from swingfree_core.dynamics.state import make_state, swing_deg
+from swingfree_core.evaluation.trajectory_csv import read_trajectory_csv
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi
+from swingfree_core.planning.value import PsiBatch, ValueFunction
 
 PSI_3D = load_psi(Path(__file__).resolve().parents[1] / 'params' / 'psi_3d.yaml')
 ALL_PSI = np.vstack([PSI_3D['mean'][None], PSI_3D['trials']])  # row 0: the mean

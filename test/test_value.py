@@ -6,17 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from swingfree_core.model import make_state
-from swingfree_core.value import (
-    PsiBatch,
-    PsiFileError,
-    Reward,
-    ValueFunction,
-    features,
-    load_psi,
-    load_psi_file,
-    save_psi_file,
-)
+from swingfree_core.dynamics.state import make_state
+from swingfree_core.planning.psi_file import load_psi, load_psi_file, save_psi_file
+from swingfree_core.planning.value import PsiBatch, PsiFileError, Reward, ValueFunction, features
 
 
 def test_features_are_the_squared_block_norms():

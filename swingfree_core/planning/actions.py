@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
+
 __all__ = ['ActionGrid']
 
 
@@ -36,14 +38,14 @@ class ActionGrid:
     def __post_init__(self) -> None:
         lo, hi = np.asarray(self.minimum, float), np.asarray(self.maximum, float)
         if lo.shape != (3,) or hi.shape != (3,):
-            raise ValueError('action minimum and maximum need three components each')
+            raise ConfigError('action minimum and maximum need three components each')
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(hi >= lo)):
-            raise ValueError(f'action bounds must be finite with max >= min, got {lo}, {hi}')
+            raise ConfigError(f'action bounds must be finite with max >= min, got {lo}, {hi}')
         if not (np.isfinite(self.step) and self.step > 0):
-            raise ValueError(f'action step must be positive, got {self.step}')
+            raise ConfigError(f'action step must be positive, got {self.step}')
         spans = (hi - lo) / self.step
         if np.any(np.abs(spans - np.round(spans)) > 1e-6):
-            raise ValueError(f'action step {self.step} does not divide the bounds {lo}..{hi}')
+            raise ConfigError(f'action step {self.step} does not divide the bounds {lo}..{hi}')
 
     @property
     def lower(self) -> np.ndarray:
@@ -81,8 +83,11 @@ class ActionGrid:
     @classmethod
     def from_dict(cls, spec: dict) -> 'ActionGrid':
         """Build from ``{'min': [..], 'max': [..], 'step': s}``."""
-        return cls(tuple(float(x) for x in spec['min']), tuple(float(x) for x in spec['max']),
-                   float(spec['step']))
+        lo = [float(x) for x in spec['min']]
+        hi = [float(x) for x in spec['max']]
+        if len(lo) != 3 or len(hi) != 3:
+            raise ConfigError(f'actions.min and actions.max need 3 components, got {lo}, {hi}')
+        return cls((lo[0], lo[1], lo[2]), (hi[0], hi[1], hi[2]), float(spec['step']))
 
     def to_dict(self) -> dict:
         return {'min': list(self.minimum), 'max': list(self.maximum), 'step': self.step}

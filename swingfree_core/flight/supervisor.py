@@ -1,7 +1,8 @@
 """What the vehicle is told at every instant: the flight state machine of the planner node.
 
-States: ``idle`` (holding a point), ``flying`` (following a plan), ``arrived`` (the plan has
-ended; holding its final point), ``aborted`` (a plan was replaced before its end, or refused).
+States (:class:`FlightState`): ``idle`` (holding a point), ``flying`` (following a plan),
+``arrived`` (the plan has ended; holding its final point), ``aborted`` (a plan was replaced
+before its end). Each change, and each refused request, is a :class:`StatusEvent`.
 Once a hold point exists there is always a setpoint, so the autopilot's stream never breaks.
 Times are seconds on the node's clock; positions world frame [m].
 """
@@ -10,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .flight import FlightPlan, Setpoint
+from ..dynamics.state import P
+from .events import FlightState, StatusEvent
+from .plan import FlightPlan, Setpoint
 
 __all__ = ['FlightSupervisor']
 
@@ -19,13 +22,13 @@ class FlightSupervisor:
     """Tracks the active plan and produces setpoints by elapsed time, never by tick count."""
 
     def __init__(self) -> None:
-        self.state = 'idle'
+        self.state = FlightState.IDLE
         self.plan: FlightPlan | None = None
         self.plan_start = 0.0
         self.plan_id = 0
         self.reason = ''
         self._hold: np.ndarray | None = None
-        self._events: list[dict] = []
+        self._events: list[StatusEvent] = []
         self._pending: tuple[FlightPlan, float, int] | None = None
         self._last_id = 0  # the newest plan id handed out; plan_id is the active plan's
 
@@ -34,20 +37,21 @@ class FlightSupervisor:
         if self._hold is None:
             self._hold = np.asarray(position, float).copy()
 
-    def _event(self, now: float, state: str, reason: str) -> None:
+    def _event(self, now: float, state: FlightState, reason: str) -> None:
         self.state, self.reason = state, reason
-        event = {'state': state, 'plan_id': self.plan_id, 'reason': reason,
-                 'stamp': round(now, 6)}
-        self._events.append(event)
-        self._describe_plan(event)
+        self._events.append(self.status(now, reason))
 
-    def _describe_plan(self, event: dict) -> None:
+    def status(self, now: float, reason: str | None = None, **fields) -> StatusEvent:
+        """The current state as an event, with the active plan's time zero, length and goal."""
+        event = StatusEvent(self.state, self.plan_id, self.reason if reason is None else reason,
+                            now, **fields)
         if self.plan is not None:
-            event['plan_start'] = round(self.plan_start, 6)
-            event['plan_duration'] = round(self.plan.duration, 3)
-            event['goal'] = [round(float(x), 4) for x in self.plan.goal]
+            event.plan_start = round(self.plan_start, 6)
+            event.plan_duration = round(self.plan.duration, 3)
+            event.goal = [round(float(x), 4) for x in self.plan.goal]
+        return event
 
-    def pop_events(self) -> list[dict]:
+    def pop_events(self) -> list[StatusEvent]:
         """Status changes since the last call, oldest first."""
         events, self._events = self._events, []
         return events
@@ -60,20 +64,20 @@ class FlightSupervisor:
         """
         if self._pending is not None and now >= self._pending[1]:
             self._activate(*self._pending, now)
-        if self.state == 'flying' and self.plan is not None \
+        if self.state == FlightState.FLYING and self.plan is not None \
                 and now - self.plan_start >= self.plan.duration:
-            self._hold = self.plan.states[-1, :3].copy()
-            self._event(now, 'arrived', 'plan complete')
+            self._hold = self.plan.states[-1, P].copy()
+            self._event(now, FlightState.ARRIVED, 'plan complete')
         return self.peek(now)
 
     def peek(self, t: float) -> Setpoint | None:
         """What the active plan or hold commands at ``t`` (also ahead of now); no side
         effects, and a pending plan is not looked at."""
-        if self.state == 'flying' and self.plan is not None:
+        if self.state == FlightState.FLYING and self.plan is not None:
             elapsed = t - self.plan_start
             if elapsed < self.plan.duration:
                 return self.plan.sample(elapsed)
-            end = self.plan.states[-1, :3]
+            end = self.plan.states[-1, P]
             return Setpoint(end.copy(), np.zeros(3), np.zeros(3), 0.0)
         if self._hold is None:
             return None
@@ -88,7 +92,7 @@ class FlightSupervisor:
 
     @property
     def flying(self) -> bool:
-        return self.state == 'flying'
+        return self.state == FlightState.FLYING
 
     def start(self, plan: FlightPlan, t0: float, now: float) -> int:
         """Fly ``plan`` from its time zero ``t0``; a running flight is preempted. Returns the
@@ -96,9 +100,9 @@ class FlightSupervisor:
         over late starts at once, at ``now - t0`` into it."""
         self._last_id += 1
         if self._pending is not None:  # replaced before it began
-            self._events.append({'state': 'aborted', 'plan_id': self._pending[2],
-                                 'reason': f'replaced by plan {self._last_id} before it began',
-                                 'stamp': round(now, 6)})
+            self._events.append(StatusEvent(
+                FlightState.ABORTED, self._pending[2],
+                f'replaced by plan {self._last_id} before it began', now))
         if t0 > now:
             self._pending = (plan, t0, self._last_id)
         else:
@@ -107,13 +111,12 @@ class FlightSupervisor:
 
     def _activate(self, plan: FlightPlan, t0: float, plan_id: int, now: float) -> None:
         self._pending = None
-        if self.state == 'flying':
-            self._event(now, 'aborted', f'preempted by plan {plan_id}')
+        if self.state == FlightState.FLYING:
+            self._event(now, FlightState.ABORTED, f'preempted by plan {plan_id}')
         self.plan, self.plan_start, self.plan_id = plan, t0, plan_id
-        self._event(now, 'flying', 'plan accepted')
+        self._event(now, FlightState.FLYING, 'plan accepted')
 
-    def refuse(self, now: float, reason: str) -> None:
+    def refuse(self, now: float, reason: str, request_id: int | None = None) -> None:
         """Report a refused request; the current flight, if any, goes on unchanged."""
-        self._events.append({'state': self.state, 'plan_id': self.plan_id,
-                             'reason': f'request refused: {reason}', 'stamp': round(now, 6),
-                             'refused': True})
+        self._events.append(StatusEvent(self.state, self.plan_id, f'request refused: {reason}',
+                                        now, refused=True, request_id=request_id))

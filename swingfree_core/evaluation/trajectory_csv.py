@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.state import P
+
 __all__ = ['CSV_COLUMNS', 'write_trajectory_csv', 'read_trajectory_csv']
 
 CSV_COLUMNS = ('t', 'x', 'y', 'z', 'vx', 'vy', 'vz', 'phi', 'theta', 'phi_dot', 'theta_dot',
@@ -21,7 +23,7 @@ def write_trajectory_csv(path: str | Path, states: np.ndarray, actions: np.ndarr
     acceleration applied from ``t_k`` to ``t_k + tau``; the last row has none (zeros).
     """
     states = np.asarray(states, float).copy()
-    states[:, :3] += goal
+    states[:, P] += goal
     acts = np.vstack([np.asarray(actions, float).reshape(-1, 3), np.zeros((1, 3))])
     with open(path, 'w', newline='') as fh:
         writer = csv.writer(fh)

@@ -1,91 +1,25 @@
-"""Simulators of a rotorcraft carrying a cable-suspended load.
-
-State layout (10 components, last axis), relative to the goal, ENU world frame (z up):
-
-====== ========= ===========================================
-index  name      meaning
-====== ========= ===========================================
-0:3    p         vehicle position [m]
-3:6    v         vehicle velocity [m/s]
-6:8    eta       load angles (phi, theta) [rad]
-8:10   eta_dot   load angle rates [rad/s]
-====== ========= ===========================================
-
-``phi`` displaces the load towards +y and ``theta`` towards +x: the load sits at
-``L * (cos(phi) sin(theta), sin(phi), -cos(phi) cos(theta))`` relative to the vehicle.
+"""Simulators of a rotorcraft carrying a cable-suspended load, each a
+:class:`~swingfree_core.dynamics.protocol.Dynamics`.
 
 The action is the vehicle's linear acceleration [m/s^2] in the world frame, held constant over
 one step of ``tau`` seconds. Every model has ``step(states, actions)``, vectorized over any
-leading axes that broadcast.
+leading axes that broadcast. State layout: :mod:`swingfree_core.dynamics.state`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = [
-    'P', 'V', 'ETA', 'ETA_DOT', 'STATE_DIM', 'TAU', 'LoadParams', 'PaperModel', 'PendulumModel',
-    'NoisyModel', 'make_state', 'load_offset', 'swing_angles_from_positions', 'make_model',
-]
+from ..defaults import TAU_S
+from ..errors import ConfigError
+from .protocol import Dynamics
+from .state import ETA, ETA_DOT, STATE_DIM, SWING, LoadParams, P, V
 
-P = slice(0, 3)
-V = slice(3, 6)
-ETA = slice(6, 8)
-ETA_DOT = slice(8, 10)
-STATE_DIM = 10
-TAU = 0.02
+__all__ = ['PaperModel', 'PendulumModel', 'NoisyModel', 'make_model', 'SIMULATOR_NAMES']
 
-
-@dataclass(frozen=True)
-class LoadParams:
-    """Cable and environment.
-
-    Attributes
-    ----------
-    cable_length : float
-        Distance from the vehicle's attachment point to the load's centre [m].
-    gravity : float
-        Gravitational acceleration [m/s^2].
-    """
-
-    cable_length: float = 0.62
-    gravity: float = 9.81
-
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.cable_length) and self.cable_length > 0):
-            raise ValueError(f'cable_length must be a positive number, got {self.cable_length}')
-        if not (np.isfinite(self.gravity) and self.gravity > 0):
-            raise ValueError(f'gravity must be a positive number, got {self.gravity}')
-
-
-def make_state(position=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), swing=(0.0, 0.0),
-               swing_rate=(0.0, 0.0)) -> np.ndarray:
-    """Build one state vector, shape (10,), from its parts (SI units, radians)."""
-    return np.concatenate([np.asarray(position, float), np.asarray(velocity, float),
-                           np.asarray(swing, float), np.asarray(swing_rate, float)])
-
-
-def load_offset(eta: np.ndarray, cable_length: float) -> np.ndarray:
-    """Load position relative to the vehicle [m], shape (..., 3), for angles (..., 2) [rad]."""
-    phi, theta = eta[..., 0], eta[..., 1]
-    return cable_length * np.stack(
-        [np.cos(phi) * np.sin(theta), np.sin(phi), -np.cos(phi) * np.cos(theta)], axis=-1)
-
-
-def swing_angles_from_positions(vehicle: np.ndarray, load: np.ndarray) -> np.ndarray:
-    """Load angles (phi, theta) [rad], shape (..., 2), from world positions (..., 3) [m].
-
-    Inverse of :func:`load_offset`; the cable length is taken from the distance itself, so
-    mocap markers that are not exactly ``L`` apart still give the right angles.
-    """
-    d = np.asarray(load, float) - np.asarray(vehicle, float)
-    length = np.linalg.norm(d, axis=-1)
-    phi = np.arcsin(np.clip(d[..., 1] / np.where(length > 0, length, 1.0), -1.0, 1.0))
-    theta = np.arctan2(d[..., 0], -d[..., 2])
-    return np.stack([phi, theta], axis=-1)
+SIMULATOR_NAMES = ('paper', 'noisy', 'pendulum')
 
 
 def _integrate_vehicle(states: np.ndarray, actions: np.ndarray, tau: float):
@@ -110,7 +44,7 @@ class PaperModel:
     is_affine = True
     name = 'paper'
 
-    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU) -> None:
+    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU_S) -> None:
         self.load = load
         self.tau = tau
 
@@ -181,7 +115,7 @@ class PendulumModel:
     is_affine = False
     name = 'pendulum'
 
-    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU,
+    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU_S,
                  substeps: int = 4) -> None:
         self.load = load
         self.tau = tau
@@ -199,14 +133,14 @@ class PendulumModel:
     def swing_acceleration(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Load angle accelerations [rad/s^2], shape (..., 2), of full states (..., 10)."""
         states = np.asarray(states, float)
-        return self._angle_derivative(states[..., 6:10], np.asarray(actions, float))[..., 2:]
+        return self._angle_derivative(states[..., SWING], np.asarray(actions, float))[..., 2:]
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Next states, same contract as :meth:`PaperModel.step`."""
         states = np.asarray(states, float)
         actions = np.asarray(actions, float)
         p, v = _integrate_vehicle(states, actions, self.tau)
-        y = np.broadcast_to(states[..., 6:10], p.shape[:-1] + (4,)).copy()
+        y = np.broadcast_to(states[..., SWING], p.shape[:-1] + (4,)).copy()
         a = np.broadcast_to(actions, p.shape)
         h = self.tau / self.substeps
         for _ in range(self.substeps):
@@ -238,7 +172,7 @@ class NoisyModel:
 
     is_affine = False
 
-    def __init__(self, model, fraction: float = 0.05, seed: int | None = 0) -> None:
+    def __init__(self, model: Dynamics, fraction: float = 0.05, seed: int | None = 0) -> None:
         self.model = model
         self.fraction = float(fraction)
         self.rng = np.random.default_rng(seed)
@@ -252,7 +186,7 @@ class NoisyModel:
 
 
 def make_model(name: str, load: LoadParams = LoadParams(), seed: int | None = 0,
-               noise: float = 0.05):
+               noise: float = 0.05) -> Dynamics:
     """Build a simulator by name: ``paper``, ``noisy`` (noisy paper model) or ``pendulum``."""
     if name == 'paper':
         return PaperModel(load)
@@ -260,4 +194,4 @@ def make_model(name: str, load: LoadParams = LoadParams(), seed: int | None = 0,
         return NoisyModel(PaperModel(load), noise, seed)
     if name == 'pendulum':
         return PendulumModel(load)
-    raise ValueError(f"unknown simulator '{name}': choose paper, noisy or pendulum")
+    raise ConfigError(f"unknown simulator '{name}': choose {', '.join(SIMULATOR_NAMES)}")

@@ -1,7 +1,5 @@
-"""Arrival rule and trajectory metrics, the same for every method and simulator.
-
-States are relative to the goal (see :mod:`swingfree_core.model`); swing is ``|eta|``, the
-Euclidean norm of the two load angles, reported in degrees.
+"""The arrival rule: when a trajectory has reached the goal, the same for every method and
+simulator. States are relative to the goal (layout: :mod:`swingfree_core.dynamics.state`).
 """
 
 from __future__ import annotations
@@ -11,9 +9,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import ETA, ETA_DOT, P, V
+from ..defaults import (
+    ARRIVAL_RADIUS_M,
+    ARRIVAL_SPEED_M_S,
+    ARRIVAL_SWING_DEG,
+    CABLE_LENGTH_M,
+    GRAVITY_M_S2,
+)
+from ..dynamics.state import ETA, ETA_DOT, LoadParams, P, V
 
-__all__ = ['ArrivalRule', 'TrajectoryMetrics', 'trajectory_metrics', 'swing_deg']
+__all__ = ['ArrivalRule']
 
 
 @dataclass(frozen=True)
@@ -27,15 +32,15 @@ class ArrivalRule:
     that is passing through the vertical fast does not count as at rest.
     """
 
-    radius: float = 0.05
-    speed: float = 0.05
-    swing_deg: float = 1.0
-    cable_length: float = 0.62
-    gravity: float = 9.81
+    radius: float = ARRIVAL_RADIUS_M
+    speed: float = ARRIVAL_SPEED_M_S
+    swing_deg: float = ARRIVAL_SWING_DEG
+    cable_length: float = CABLE_LENGTH_M
+    gravity: float = GRAVITY_M_S2
 
     @classmethod
-    def for_load(cls, load, radius: float = 0.05) -> 'ArrivalRule':
-        """The rule for a load's cable and gravity (:class:`~swingfree_core.model.LoadParams`)."""
+    def for_load(cls, load: LoadParams, radius: float = ARRIVAL_RADIUS_M) -> 'ArrivalRule':
+        """The rule for a load's cable and gravity."""
         return cls(radius=radius, cable_length=load.cable_length, gravity=load.gravity)
 
     def swing_amplitude(self, states: np.ndarray) -> np.ndarray:
@@ -59,37 +64,3 @@ class ArrivalRule:
         return ((np.linalg.norm(s[..., P], axis=-1) <= self.radius)
                 & (np.linalg.norm(s[..., V], axis=-1) <= self.speed)
                 & (self.swing_amplitude(s) <= np.radians(self.swing_deg)))
-
-
-def swing_deg(states: np.ndarray) -> np.ndarray:
-    """Swing magnitude ``|eta|`` [deg], shape (...,)."""
-    return np.degrees(np.linalg.norm(np.asarray(states, float)[..., ETA], axis=-1))
-
-
-@dataclass
-class TrajectoryMetrics:
-    """Summary of one trajectory (SI units, swing in degrees)."""
-
-    reached: bool
-    arrival_time_s: float
-    final_distance_m: float
-    final_swing_deg: float
-    max_swing_deg: float
-    steps: int
-
-    def as_dict(self) -> dict:
-        return {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-                for k, v in self.__dict__.items()}
-
-
-def trajectory_metrics(states: np.ndarray, reached: bool, tau: float) -> TrajectoryMetrics:
-    """Metrics of one trajectory's states (steps + 1, 10)."""
-    steps = len(states) - 1
-    final = states[-1]
-    return TrajectoryMetrics(
-        reached=bool(reached),
-        arrival_time_s=float(steps * tau) if reached else float('nan'),
-        final_distance_m=float(np.linalg.norm(final[P])),
-        final_swing_deg=float(swing_deg(final)),
-        max_swing_deg=float(np.max(swing_deg(states))),
-        steps=int(steps))

@@ -21,9 +21,11 @@ import numpy as np
 import yaml
 from scipy.optimize import nnls
 
+from ..dynamics.models import PaperModel
+from ..dynamics.state import STATE_DIM, LoadParams
+from ..errors import ConfigError
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
-from .model import LoadParams, PaperModel
 from .value import Reward, ValueFunction, features
 
 __all__ = ['TrainingConfig', 'TrialResult', 'run_trial', 'train', 'fit_psi']
@@ -96,12 +98,12 @@ class TrainingConfig:
 def _reward_from_dict(spec: dict) -> Reward:
     spec = dict(spec)
     if 'goal_altitude' in spec:
-        raise ValueError('reward.goal_altitude was replaced in version 0.2.0 by '
+        raise ConfigError('reward.goal_altitude was replaced in version 0.2.0 by '
                          'reward.ground_z = -goal_altitude (the penalty fires where z < ground_z)')
     known = set(Reward.__dataclass_fields__)
     unknown = sorted(set(spec) - known)
     if unknown:
-        raise ValueError(f'unknown reward key(s) {unknown}; known: {sorted(known)}')
+        raise ConfigError(f'unknown reward key(s) {unknown}; known: {sorted(known)}')
     if 'weights' in spec:
         spec['weights'] = tuple(float(w) for w in spec['weights'])
     return Reward(**spec)
@@ -128,7 +130,7 @@ def fit_psi(F: np.ndarray, y: np.ndarray, fit: str) -> np.ndarray:
     elif fit == 'nonpositive':
         x = -nnls(-A, y)[0]
     else:
-        raise ValueError(f"fit must be 'nonpositive' or 'unconstrained', got {fit!r}")
+        raise ConfigError(f"fit must be 'nonpositive' or 'unconstrained', got {fit!r}")
     return x / scale
 
 
@@ -152,15 +154,15 @@ def run_trial(config: TrainingConfig, seed: int, progress=None) -> TrialResult:
     model = PaperModel(config.load)
     lo, hi = np.asarray(config.box_min, float), np.asarray(config.box_max, float)
     psi = np.zeros(4)
-    history = [psi.copy()]
+    iterates = [psi.copy()]
     for k in range(config.iterations):
-        states = rng.uniform(lo, hi, size=(config.samples_at(k), 10))
+        states = rng.uniform(lo, hi, size=(config.samples_at(k), STATE_DIM))
         y = config.reward(states) + config.gamma * _max_next_value(psi, config, model, states)
         psi = fit_psi(features(states), y, config.fit)
-        history.append(psi.copy())
+        iterates.append(psi.copy())
         if progress is not None:
             progress(1)
-    history = np.array(history)
+    history = np.array(iterates)
     tail = max(1, int(round(config.tail_fraction * config.iterations)))
     return TrialResult(psi=history[-tail:].mean(axis=0), history=history, seed=seed)
 

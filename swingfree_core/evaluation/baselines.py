@@ -15,18 +15,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import TAU, LoadParams, PaperModel
+from ..defaults import ACTION_LIMIT_M_S2, TAU_S
+from ..dynamics.models import PaperModel
+from ..dynamics.protocol import Dynamics
+from ..dynamics.state import ETA, ETA_DOT, LoadParams, P, V
+from ..errors import ConfigError
 
 __all__ = ['Controller', 'OpenLoop', 'cubic', 'minimum_jerk', 'shaped', 'DPCost', 'dp_lqr',
            'execute', 'zv_shaper', 'zvd_shaper', 'linearize', 'LinearModel']
 
-ACCEL_LIMIT = 3.0
+ACCEL_LIMIT = ACTION_LIMIT_M_S2
 
 
 class Controller:
     """Produces one acceleration per step."""
 
-    steps: int
+    @property
+    def steps(self) -> int:  # pragma: no cover
+        raise NotImplementedError
 
     def action(self, k: int, state: np.ndarray) -> np.ndarray:  # pragma: no cover
         raise NotImplementedError
@@ -54,14 +60,14 @@ def _step_averages(acc_fn, duration: float, tau: float) -> np.ndarray:
     return (acc_fn(t0) + 4.0 * acc_fn(t0 + tau / 2) + acc_fn(t0 + tau)) / 6.0
 
 
-def cubic(start: np.ndarray, duration: float, tau: float = TAU) -> OpenLoop:
+def cubic(start: np.ndarray, duration: float, tau: float = TAU_S) -> OpenLoop:
     """Cubic from ``start`` (10,) to rest at the goal in ``duration`` [s].
 
     Hermite form ``p(s) = p0 (2s^3 - 3s^2 + 1) + T v0 (s^3 - 2s^2 + s)``, ``s = t / T``: the
     rest-to-rest cubic ``p0 (1 - 3s^2 + 2s^3)`` when the start velocity is zero.
     """
-    p0 = np.asarray(start, float)[:3]
-    v0 = np.asarray(start, float)[3:6]
+    p0 = np.asarray(start, float)[P]
+    v0 = np.asarray(start, float)[V]
 
     def acc(t):
         s = np.clip(t / duration, 0.0, 1.0)[:, None]
@@ -70,9 +76,9 @@ def cubic(start: np.ndarray, duration: float, tau: float = TAU) -> OpenLoop:
     return OpenLoop(_step_averages(acc, duration, tau), 'cubic')
 
 
-def minimum_jerk(start: np.ndarray, duration: float, tau: float = TAU) -> OpenLoop:
+def minimum_jerk(start: np.ndarray, duration: float, tau: float = TAU_S) -> OpenLoop:
     """Rest-to-rest quintic (minimum jerk) from ``start`` to the goal in ``duration`` [s]."""
-    return OpenLoop(_step_averages(_min_jerk_acc(np.asarray(start, float)[:3], duration),
+    return OpenLoop(_step_averages(_min_jerk_acc(np.asarray(start, float)[P], duration),
                                    duration, tau), 'minimum jerk')
 
 
@@ -97,25 +103,25 @@ def zvd_shaper(load: LoadParams = LoadParams()) -> tuple[np.ndarray, np.ndarray]
 
 
 def shaped(start: np.ndarray, duration: float, shaper: tuple[np.ndarray, np.ndarray],
-           tau: float = TAU, name: str = 'shaped') -> OpenLoop:
+           tau: float = TAU_S, name: str = 'shaped') -> OpenLoop:
     """A minimum-jerk trajectory convolved with ``shaper``, lasting ``duration`` in total.
 
-    The unshaped reference lasts ``duration - shaper length``. Raises ValueError if that is
-    not positive or if the shaped acceleration would exceed the action limit of 3 m/s^2.
+    The unshaped reference lasts ``duration - shaper length``. Raises :class:`ConfigError` if
+    that is not positive or if the shaped acceleration would exceed the action limit.
     """
     amplitudes, times = shaper
     base = duration - times[-1]
     if base <= 0:
-        raise ValueError(f'{name}: duration {duration:.2f} s is shorter than the shaper '
+        raise ConfigError(f'{name}: duration {duration:.2f} s is shorter than the shaper '
                          f'({times[-1]:.2f} s)')
-    ref = _min_jerk_acc(np.asarray(start, float)[:3], base)
+    ref = _min_jerk_acc(np.asarray(start, float)[P], base)
 
     def acc(t):
         return sum(a * ref(t - ti) for a, ti in zip(amplitudes, times))
 
     accelerations = _step_averages(acc, duration, tau)
     if np.max(np.abs(accelerations)) > ACCEL_LIMIT + 1e-9:
-        raise ValueError(f'{name}: peak acceleration {np.max(np.abs(accelerations)):.2f} '
+        raise ConfigError(f'{name}: peak acceleration {np.max(np.abs(accelerations)):.2f} '
                          f'm/s^2 exceeds {ACCEL_LIMIT} m/s^2')
     return OpenLoop(accelerations, name)
 
@@ -144,17 +150,17 @@ class LinearModel:
         self.load, self.tau = model.load, model.tau
 
     @classmethod
-    def pendulum(cls, load: LoadParams = LoadParams(), tau: float = TAU) -> 'LinearModel':
+    def pendulum(cls, load: LoadParams = LoadParams(), tau: float = TAU_S) -> 'LinearModel':
         """The continuous linear pendulum on an accelerating pivot, ``phi'' = (-a_y - g phi)/L``,
         ``theta'' = (-a_x - g theta)/L``, discretized exactly for a zero-order-hold action
         (unlike the paper's integrator, it neither adds nor loses energy)."""
         from scipy.linalg import expm
         w2 = load.gravity / load.cable_length
         Ac, Bc = np.zeros((10, 10)), np.zeros((10, 3))
-        Ac[0:3, 3:6] = np.eye(3)
-        Ac[6:8, 8:10] = np.eye(2)
+        Ac[P, V] = np.eye(3)
+        Ac[ETA, ETA_DOT] = np.eye(2)
         Ac[8, 6] = Ac[9, 7] = -w2
-        Bc[3:6, :] = np.eye(3)
+        Bc[V, :] = np.eye(3)
         Bc[8, 1] = Bc[9, 0] = -1.0 / load.cable_length
         M = np.zeros((13, 13))
         M[:10, :10], M[:10, 10:] = Ac, Bc
@@ -217,7 +223,7 @@ def dp_lqr(duration: float, model: PaperModel | None = None, cost: DPCost = DPCo
     return _LQRPolicy(gains)
 
 
-def execute(controller: Controller, simulator, start: np.ndarray) -> tuple[np.ndarray,
+def execute(controller: Controller, simulator: Dynamics, start: np.ndarray) -> tuple[np.ndarray,
                                                                             np.ndarray]:
     """Run ``controller`` for its steps from ``start`` (10,); states (n+1, 10), actions (n, 3)."""
     states = [np.asarray(start, float)]

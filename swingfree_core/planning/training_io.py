@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
+from .. import __version__
 from .learning import TrainingConfig, TrialResult
-from .value import save_psi_file
+from .psi_file import save_psi_file
 
 __all__ = ['save_training']
 

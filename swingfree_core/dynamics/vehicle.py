@@ -1,4 +1,4 @@
-"""A quadrotor that tracks setpoints, carrying the load, and the mocap that watches it.
+"""A quadrotor that tracks setpoints, carrying the load on a rigid cable.
 
 The vehicle's commanded acceleration is a PD law on the setpoint error with acceleration
 feed-forward, ``a_cmd = a_sp + kp (p_sp - p) + kd (v_sp - v)``, limited to ``max_accel``; the
@@ -9,14 +9,14 @@ World frame ENU, metres, seconds, radians.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
 
-from .model import LoadParams, PendulumModel, load_offset
+from .models import PendulumModel
+from .state import ETA, LoadParams, P, V, load_offset
 
-__all__ = ['TrackingGains', 'TrackingVehicle', 'MocapChannel']
+__all__ = ['TrackingGains', 'TrackingVehicle']
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,8 @@ class TrackingVehicle:
         self.gains = gains
         self.max_substep = float(max_substep)
         self.state = np.zeros(10)
-        self.state[:3] = position
-        self.state[6:8] = swing
+        self.state[P] = position
+        self.state[ETA] = swing
         self.acceleration = np.zeros(3)
         self.setpoint: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -55,11 +55,11 @@ class TrackingVehicle:
 
     def _commanded(self) -> np.ndarray:
         if self.setpoint is None:  # hover where it is until told otherwise
-            p_sp, v_sp, a_sp = self.state[:3], np.zeros(3), np.zeros(3)
+            p_sp, v_sp, a_sp = self.state[P], np.zeros(3), np.zeros(3)
         else:
             p_sp, v_sp, a_sp = self.setpoint
         g = self.gains
-        a = a_sp + g.kp * (p_sp - self.state[:3]) + g.kd * (v_sp - self.state[3:6])
+        a = a_sp + g.kp * (p_sp - self.state[P]) + g.kd * (v_sp - self.state[V])
         return np.clip(a, -g.max_accel, g.max_accel)
 
     def advance(self, duration: float) -> None:
@@ -76,43 +76,8 @@ class TrackingVehicle:
 
     @property
     def vehicle_position(self) -> np.ndarray:
-        return self.state[:3].copy()
+        return self.state[P].copy()
 
     @property
     def load_position(self) -> np.ndarray:
-        return self.state[:3] + load_offset(self.state[6:8], self.load.cable_length)
-
-
-class MocapChannel:
-    """Turns true positions into what a mocap system delivers: noisy, late, sometimes missing.
-
-    Parameters
-    ----------
-    noise_std : Gaussian position noise per axis [m]
-    latency : delay between capture and delivery [s]; the stamp stays the capture time
-    dropout : probability that a capture is never delivered
-    seed : random seed
-    """
-
-    def __init__(self, noise_std: float = 0.0, latency: float = 0.0, dropout: float = 0.0,
-                 seed: int = 0) -> None:
-        self.noise_std = float(noise_std)
-        self.latency = float(latency)
-        self.dropout = float(dropout)
-        self.rng = np.random.default_rng(seed)
-        self._queue: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
-
-    def capture(self, stamp: float, vehicle: np.ndarray, load: np.ndarray) -> None:
-        if self.dropout > 0.0 and self.rng.random() < self.dropout:
-            return
-        if self.noise_std > 0.0:
-            vehicle = vehicle + self.rng.normal(0.0, self.noise_std, 3)
-            load = load + self.rng.normal(0.0, self.noise_std, 3)
-        self._queue.append((stamp, vehicle, load))
-
-    def deliver(self, now: float) -> list[tuple[float, np.ndarray, np.ndarray]]:
-        """Captures whose latency has passed at ``now``: (stamp, vehicle, load) each."""
-        out = []
-        while self._queue and self._queue[0][0] + self.latency <= now + 1e-9:
-            out.append(self._queue.popleft())
-        return out
+        return self.state[P] + load_offset(self.state[ETA], self.load.cable_length)

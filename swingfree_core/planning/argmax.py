@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..dynamics.protocol import Dynamics
+from ..errors import ConfigError
 from .actions import ActionGrid
 from .value import PsiBatch, ValueFunction
 
@@ -40,14 +42,14 @@ def affine_decomposition(model, states: np.ndarray) -> tuple[np.ndarray, np.ndar
     ``is_affine``; the formulas live in the model only.
     """
     if not getattr(model, 'is_affine', False):
-        raise ValueError(f'{type(model).__name__} is not affine in the action')
+        raise ConfigError(f'{type(model).__name__} is not affine in the action')
     s = np.asarray(states, float)
     c = model.step(s, np.zeros(3))
     cols = [model.step(s, e) - c for e in np.eye(3)]
     return c, np.stack(cols, axis=-1)
 
 
-def quadratic_form(value: ValueFunction, c: np.ndarray, B: np.ndarray):
+def quadratic_form(value: ValueFunction | PsiBatch, c: np.ndarray, B: np.ndarray):
     """``Q`` (N, 3, 3) and ``a*`` (N, 3) with ``V(c + B a) = const - (a-a*)^T Q (a-a*)``.
 
     ``Q`` is positive definite when psi < 0 (the p and v blocks of ``B`` have full rank).
@@ -121,8 +123,8 @@ def _condition_on_fixed_axis(Qu, u, lo, hi, axis: int):
     return Qu, u
 
 
-def exact_grid_argmax(value: ValueFunction, grid: ActionGrid, model, states: np.ndarray
-                      ) -> np.ndarray:
+def exact_grid_argmax(value: ValueFunction | PsiBatch, grid: ActionGrid, model: Dynamics,
+                      states: np.ndarray) -> np.ndarray:
     """Exact grid maximizer of ``V(model.step(s, a))``; grid indices, shape (N, 3), int64."""
     c, B = affine_decomposition(model, np.atleast_2d(states))
     Q, a_star = quadratic_form(value, c, B)
@@ -175,8 +177,8 @@ def exact_grid_argmax(value: ValueFunction, grid: ActionGrid, model, states: np.
     return idx.astype(np.int64)
 
 
-def brute_force_argmax(value: ValueFunction, grid: ActionGrid, model, states: np.ndarray,
-                       chunk_size: int = 1 << 16) -> np.ndarray:
+def brute_force_argmax(value: ValueFunction | PsiBatch, grid: ActionGrid, model: Dynamics,
+                       states: np.ndarray, chunk_size: int = 1 << 16) -> np.ndarray:
     """Reference maximizer: every grid action stepped through ``model``; indices (N, 3).
 
     Works through (states x actions) blocks of at most ``chunk_size`` pairs, so memory stays

@@ -6,6 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..defaults import CABLE_LENGTH_M
+from ..dynamics.state import ETA, P, V, load_offset, swing_deg
+
 __all__ = ['plot_trajectory', 'plot_convergence']
 
 
@@ -29,9 +32,9 @@ def plot_trajectory(path: str | Path, states: np.ndarray, actions: np.ndarray, t
     plt = _pyplot()
     t = np.arange(len(states)) * tau
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
-    panels = [(states[:, 0:3], 'position to goal [m]', ('x', 'y', 'z')),
-              (states[:, 3:6], 'velocity [m/s]', ('vx', 'vy', 'vz')),
-              (np.degrees(states[:, 6:8]), 'load angle [deg]', ('phi', 'theta'))]
+    panels = [(states[:, P], 'position to goal [m]', ('x', 'y', 'z')),
+              (states[:, V], 'velocity [m/s]', ('vx', 'vy', 'vz')),
+              (np.degrees(states[:, ETA]), 'load angle [deg]', ('phi', 'theta'))]
     for ax, (data, label, names) in zip(axes, panels):
         for column, name in zip(data.T, names):
             ax.plot(t, column, label=name)
@@ -75,14 +78,14 @@ def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> Non
 
 
 def plot_methods(path: str | Path, runs, tau: float, title: str) -> None:
-    """Speed and swing over time of several methods, with the 3 s hold shaded (Fig. 6)."""
+    """Speed and swing over time of several methods, with the hold shaded (Fig. 6)."""
     plt = _pyplot()
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     for run in runs:
         states = np.concatenate([run.states, run.held[1:]])
         t = np.arange(len(states)) * tau
-        ax1.plot(t, np.linalg.norm(states[:, 3:6], axis=1), label=run.name)
-        ax2.plot(t, np.degrees(np.linalg.norm(states[:, 6:8], axis=1)), label=run.name)
+        ax1.plot(t, np.linalg.norm(states[:, V], axis=1), label=run.name)
+        ax2.plot(t, swing_deg(states), label=run.name)
     end = len(runs[0].actions) * tau
     for ax in (ax1, ax2):
         ax.axvspan(end, end + (len(runs[0].held) - 1) * tau, color='0.9', label='_hold')
@@ -104,8 +107,7 @@ def plot_trials(path: str | Path, result, title: str) -> None:
         t = np.arange(len(states)) * result.tau
         for k, ax in enumerate(axes.flat[:3]):
             ax.plot(t, states[:, k], lw=0.6, alpha=0.5, color='C0')
-        axes[1, 1].plot(t, np.degrees(np.linalg.norm(states[:, 6:8], axis=1)), lw=0.6,
-                        alpha=0.5, color='C3')
+        axes[1, 1].plot(t, swing_deg(states), lw=0.6, alpha=0.5, color='C3')
     for ax, label in zip(axes.flat, ('x to goal [m]', 'y to goal [m]', 'z to goal [m]',
                                      'load swing |eta| [deg]')):
         ax.set_ylabel(label)
@@ -117,15 +119,14 @@ def plot_trials(path: str | Path, result, title: str) -> None:
 
 
 def plot_mission(path: str | Path, segments, start, title: str,
-                 cable_length: float = 0.62) -> None:
+                 cable_length: float = CABLE_LENGTH_M) -> None:
     """3D path of vehicle and load over a multi-waypoint mission (cable length [m])."""
     plt = _pyplot()
-    from .model import load_offset
     fig = plt.figure(figsize=(8, 7))
     ax = fig.add_subplot(projection='3d')
     for k, seg in enumerate(segments):
         s = seg['states']
-        load = s[:, :3] + load_offset(s[:, 6:8], cable_length)
+        load = s[:, P] + load_offset(s[:, ETA], cable_length)
         ax.plot(s[:, 0], s[:, 1], s[:, 2], color='C0', lw=1.2,
                 label='vehicle' if k == 0 else None)
         ax.plot(load[:, 0], load[:, 1], load[:, 2], color='C3', lw=0.8, alpha=0.7,

@@ -19,12 +19,13 @@ from collections import deque
 
 import numpy as np
 
-from .model import swing_angles_from_positions
+from ..errors import SwingfreeError
+from .state import swing_angles_from_positions
 
 __all__ = ['MocapStateEstimator', 'StateUnavailable']
 
 
-class StateUnavailable(RuntimeError):
+class StateUnavailable(SwingfreeError, RuntimeError):
     """No usable state: no mocap yet, or the latest sample is older than the timeout."""
 
 

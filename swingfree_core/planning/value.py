@@ -12,15 +12,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
-import yaml
 
-from .model import ETA, ETA_DOT, P, V
+from ..dynamics.state import ETA, ETA_DOT, P, V
+from ..errors import SwingfreeError
 
-__all__ = ['features', 'Reward', 'ValueFunction', 'PsiBatch', 'PsiFileError', 'load_psi',
-           'load_psi_file', 'save_psi_file', 'BLOCK_OF_COMPONENT']
+__all__ = ['features', 'Reward', 'ValueFunction', 'PsiBatch', 'PsiFileError', 'check_psi',
+           'BLOCK_OF_COMPONENT']
 
 # Which feature (psi index) each of the 10 state components belongs to.
 BLOCK_OF_COMPONENT = np.array([0, 0, 0, 1, 1, 1, 2, 2, 3, 3])
@@ -70,11 +69,11 @@ class Reward:
         return c1 * r1 + c2 * r2 + c3 * r3
 
 
-class PsiFileError(ValueError):
+class PsiFileError(SwingfreeError, ValueError):
     """A psi file or psi vector that cannot be used; the message is one line for the user."""
 
 
-def _check_psi(psi, where: str) -> np.ndarray:
+def check_psi(psi, where: str) -> np.ndarray:
     try:
         arr = np.asarray(psi, dtype=float)
     except (TypeError, ValueError):
@@ -95,7 +94,7 @@ class ValueFunction:
     """``V(s) = psi . F(s)`` with every ``psi_i < 0`` (checked)."""
 
     def __init__(self, psi, source: str = 'psi') -> None:
-        self.psi = _check_psi(psi, source)
+        self.psi = check_psi(psi, source)
         self.source = source
 
     @classmethod
@@ -129,7 +128,7 @@ class PsiBatch:
         if psi.ndim != 2 or psi.shape[1] != 4:
             raise PsiFileError(f'{source}: a psi batch must have shape (N, 4), got {psi.shape}')
         for k, row in enumerate(psi):
-            _check_psi(row, f'{source}[{k}]')
+            check_psi(row, f'{source}[{k}]')
         self.psi = psi
         self.source = source
 
@@ -150,64 +149,3 @@ class PsiBatch:
 
     def __len__(self) -> int:
         return len(self.psi)
-
-
-def load_psi(path: str | Path) -> dict:
-    """Read and check a psi file. Returns ``{'mean': (4,), 'trials': (n, 4), 'meta': dict}``.
-
-    Raises :class:`PsiFileError` with a one-line message naming the file and the offending
-    value for a missing file, bad YAML, a wrong length, NaN or a non-negative component.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise PsiFileError(f'{path}: psi file not found') from None
-    except OSError as exc:
-        raise PsiFileError(f'{path}: cannot read psi file: {exc.strerror}') from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' at line {mark.line + 1}' if mark is not None else ''
-        raise PsiFileError(f'{path}: not valid YAML{where}') from None
-    if not isinstance(doc, dict) or 'psi' not in doc:
-        raise PsiFileError(f"{path}: expected a mapping with a 'psi' key")
-    psi = doc['psi']
-    if isinstance(psi, dict):
-        if 'mean' not in psi:
-            raise PsiFileError(f"{path}: 'psi' needs a 'mean' entry")
-        mean = _check_psi(psi['mean'], f'{path}: psi.mean')
-        trials_raw = psi.get('trials') or []
-        if not isinstance(trials_raw, list):
-            raise PsiFileError(f'{path}: psi.trials must be a list of 4-vectors')
-        trials = [_check_psi(t, f'{path}: psi.trials[{k}]') for k, t in enumerate(trials_raw)]
-    else:
-        mean = _check_psi(psi, f'{path}: psi')
-        trials = []
-    meta = {k: v for k, v in doc.items() if k != 'psi'}
-    return {'mean': mean, 'trials': np.array(trials).reshape(-1, 4), 'meta': meta}
-
-
-def load_psi_file(path: str | Path, trial: int | str = 'mean') -> ValueFunction:
-    """The value function of one trial (an int) or of the mean (``'mean'``) of a psi file."""
-    data = load_psi(path)
-    if trial in ('mean', None):
-        return ValueFunction(data['mean'], f'{path}: mean')
-    try:
-        k = int(trial)
-    except (TypeError, ValueError):
-        raise PsiFileError(f"{path}: trial must be 'mean' or an integer, got {trial!r}") from None
-    n = len(data['trials'])
-    if not 0 <= k < n:
-        raise PsiFileError(f'{path}: trial {k} does not exist (the file has {n} trials)')
-    return ValueFunction(data['trials'][k], f'{path}: trial {k}')
-
-
-def save_psi_file(path: str | Path, mean: np.ndarray, trials: np.ndarray, meta: dict) -> None:
-    """Write a psi file (YAML): ``psi.mean``, ``psi.trials`` and the provenance in ``meta``."""
-    doc = dict(meta)
-    doc['psi'] = {'mean': [float(x) for x in mean],
-                  'trials': [[float(x) for x in t] for t in np.asarray(trials)]}
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(yaml.safe_dump(doc, sort_keys=False, width=99))

@@ -13,18 +13,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import HOLD_S, MAX_DURATION_S
+from ..dynamics.models import SIMULATOR_NAMES, PaperModel, make_model
+from ..dynamics.protocol import Dynamics
+from ..dynamics.state import LoadParams, P, V, make_state, swing_deg
+from ..errors import ConfigError
+from ..planning.arrival import ArrivalRule
+from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.summary import TrajectorySummary
+from ..planning.value import PsiBatch, ValueFunction
 from .baselines import ACCEL_LIMIT, cubic, dp_lqr, execute, shaped, zv_shaper, zvd_shaper
-from .metrics import ArrivalRule, swing_deg
-from .model import LoadParams, PaperModel, make_model, make_state
-from .planning import FINE_GRID, GreedyPlanner, rollout
-from .value import PsiBatch, ValueFunction
 
 __all__ = ['START_SETS', 'SIMULATORS', 'HOLD_S', 'hold', 'table2', 'summarize',
            'compare_baselines', 'trajectories', 'mission']
 
-HOLD_S = 3.0
 START_SETS = ('(-2,-2,1)', '(-20,-20,15)', '[4,5]^3', '[-1,1]^3')
-SIMULATORS = ('paper', 'noisy', 'pendulum')
+SIMULATORS = SIMULATOR_NAMES
 HOLD_KP, HOLD_KD = 12.0, 7.0
 
 
@@ -39,16 +43,16 @@ def start_states(start_set: str, n: int, rng: np.random.Generator) -> np.ndarray
     elif start_set == '[-1,1]^3':
         positions = rng.uniform(-1.0, 1.0, (n, 3))
     else:
-        raise ValueError(f'unknown start set {start_set!r}; choose from {START_SETS}')
+        raise ConfigError(f'unknown start set {start_set!r}; choose from {START_SETS}')
     return np.array([make_state(p) for p in positions])
 
 
-def hold(simulator, states: np.ndarray, seconds: float = HOLD_S) -> np.ndarray:
+def hold(simulator: Dynamics, states: np.ndarray, seconds: float = HOLD_S) -> np.ndarray:
     """States (k + 1, N, 10) while the vehicles (N, 10) hold their positions."""
     out = [np.atleast_2d(states)]
     for _ in range(int(round(seconds / simulator.tau))):
         s = out[-1]
-        a = np.clip(-HOLD_KP * s[:, :3] - HOLD_KD * s[:, 3:6], -ACCEL_LIMIT, ACCEL_LIMIT)
+        a = np.clip(-HOLD_KP * s[:, P] - HOLD_KD * s[:, V], -ACCEL_LIMIT, ACCEL_LIMIT)
         out.append(simulator.step(s, a))
     return np.array(out)
 
@@ -68,7 +72,7 @@ def summarize(reached, arrival_time, final_distance, final_swing, max_swing,
         arrival_time_s=arrival_time, final_distance_m=final_distance,
         final_swing_deg=final_swing, max_swing_deg=max_swing,
         residual_swing_deg=residual_swing).items()}
-    row = {'trials': int(reached.size), 'reached_pct': float(100.0 * reached.mean())}
+    row: dict = {'trials': int(reached.size), 'reached_pct': float(100.0 * reached.mean())}
     row.update({k: _mean_std(v) for k, v in pick.items()})
     return row
 
@@ -85,12 +89,12 @@ def table2(psi_trials: np.ndarray, seed: int = 0, load: LoadParams = LoadParams(
         starts = start_states(start_set, n, np.random.default_rng([seed, i]))
         for j, sim_name in enumerate(simulators):
             sim = make_model(sim_name, load, seed=seed * 1000 + 10 * i + j)
-            result = rollout(planner, sim, starts, 15.0, arrival)
+            result = rollout(planner, sim, starts, MAX_DURATION_S, arrival)
             final = result.final_states()
             held = hold(sim, final)
             row = {'start_set': start_set, 'simulator': sim_name}
             row.update(summarize(
-                result.reached, result.arrival_time, np.linalg.norm(final[:, :3], axis=1),
+                result.reached, result.arrival_time, np.linalg.norm(final[:, P], axis=1),
                 swing_deg(final), result.max_swing_deg(),
                 np.max(swing_deg(held), axis=0)))
             rows.append(row)
@@ -109,15 +113,13 @@ class MethodRun:
     held: np.ndarray
     reached: bool
 
+    def summary(self, tau: float) -> TrajectorySummary:
+        return TrajectorySummary.of_states(self.states, tau, self.reached, self.held)
+
     def metrics(self, tau: float) -> dict:
-        final = self.states[-1]
-        return {'method': self.name, 'reached': bool(self.reached),
-                'duration_s': round(len(self.actions) * tau, 3),
-                'final_distance_m': float(np.linalg.norm(final[:3])),
-                'final_swing_deg': float(swing_deg(final)),
-                'max_swing_deg': float(np.max(swing_deg(self.states))),
-                'residual_swing_deg': float(np.max(swing_deg(self.held))),
-                'max_speed_m_s': float(np.max(np.linalg.norm(self.states[:, 3:6], axis=1)))}
+        return {'method': self.name, **self.summary(tau).as_dict(
+            'reached', 'duration_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',
+            'residual_swing_deg', 'max_speed_m_s', digits={'duration_s': 3})}
 
 
 def compare_baselines(psi, start: np.ndarray, simulator_name: str = 'paper',
@@ -126,7 +128,7 @@ def compare_baselines(psi, start: np.ndarray, simulator_name: str = 'paper',
     sim = make_model(simulator_name, load, seed)
     arrival = ArrivalRule.for_load(load)
     planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
-    result = rollout(planner, sim, start[None], 15.0, arrival)
+    result = rollout(planner, sim, start[None], MAX_DURATION_S, arrival)
     states, actions = result.trajectory(0)
     duration = len(actions) * sim.tau
     runs = [MethodRun('AVI (learned)', states, actions, hold(sim, states[-1])[:, 0],
@@ -147,7 +149,7 @@ def trajectories(psi_trials: np.ndarray, start=(-2.0, -2.0, 1.0),
     planner = GreedyPlanner(PsiBatch(psi_trials), FINE_GRID, PaperModel(load))
     starts = np.repeat(make_state(start)[None], len(psi_trials), axis=0)
     arrival = ArrivalRule.for_load(load)
-    return rollout(planner, PaperModel(load), starts, 15.0, arrival)
+    return rollout(planner, PaperModel(load), starts, MAX_DURATION_S, arrival)
 
 
 def mission(psi, waypoints: np.ndarray, start_position, simulator_name: str = 'paper',
@@ -161,20 +163,18 @@ def mission(psi, waypoints: np.ndarray, start_position, simulator_name: str = 'p
     segments = []
     for k, goal in enumerate(np.asarray(waypoints, float)):
         relative = state.copy()
-        relative[:3] -= goal
-        result = rollout(planner, sim, relative[None], 15.0, arrival)
+        relative[P] -= goal
+        result = rollout(planner, sim, relative[None], MAX_DURATION_S, arrival)
         states, _ = result.trajectory(0)
         held = hold(sim, states[-1])[:, 0]
         world = states.copy()
-        world[:, :3] += goal
+        world[:, P] += goal
+        summary = TrajectorySummary.of_states(states, sim.tau, bool(result.reached[0]), held)
         segments.append({
-            'segment': k + 1, 'goal': goal.tolist(), 'reached': bool(result.reached[0]),
-            'arrival_time_s': float(result.arrival_time[0]),
-            'final_distance_m': float(np.linalg.norm(states[-1, :3])),
-            'start_swing_deg': float(swing_deg(states[0])),
-            'final_swing_deg': float(swing_deg(states[-1])),
-            'max_swing_deg': float(np.max(swing_deg(states))),
-            'residual_swing_deg': float(np.max(swing_deg(held))),
+            'segment': k + 1, 'goal': goal.tolist(),
+            **summary.as_dict('reached', 'arrival_time_s', 'final_distance_m',
+                              'start_swing_deg', 'final_swing_deg', 'max_swing_deg',
+                              'residual_swing_deg'),
             'states': world})
         state = world[-1]
     return segments

@@ -12,41 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .metrics import ArrivalRule, swing_deg
-from .model import load_offset
-from .planning import GreedyPlanner, rollout
+from ..dynamics.protocol import Dynamics
+from ..dynamics.state import ETA, STATE_DIM, P, V, load_offset
+from ..planning.arrival import ArrivalRule
+from ..planning.greedy import GreedyPlanner, rollout
+from ..planning.summary import TrajectorySummary
+from .geofence import Geofence, PlanningError, check_finite
 
-__all__ = ['Geofence', 'FlightPlan', 'PlanningError', 'check_finite', 'plan_flight',
-           'Setpoint', 'predict']
-
-
-class PlanningError(ValueError):
-    """A request that cannot be planned; the message is the reason shown to the user."""
-
-
-@dataclass(frozen=True)
-class Geofence:
-    """Axis-aligned box in the world frame [m] that every planned position must stay in."""
-
-    minimum: tuple[float, float, float]
-    maximum: tuple[float, float, float]
-
-    def __post_init__(self) -> None:
-        lo, hi = np.asarray(self.minimum, float), np.asarray(self.maximum, float)
-        if lo.shape != (3,) or hi.shape != (3,) or not np.all(hi > lo):
-            raise ValueError(f'geofence needs 3 components each with max > min, got {lo}, {hi}')
-
-    def contains(self, points: np.ndarray) -> np.ndarray:
-        p = np.asarray(points, float)
-        return np.all((p >= self.minimum) & (p <= self.maximum), axis=-1)
-
-
-def check_finite(name: str, values) -> np.ndarray:
-    """The values as a float array, or :class:`PlanningError` naming what is not finite."""
-    arr = np.asarray(values, float)
-    if not np.all(np.isfinite(arr)):
-        raise PlanningError(f'{name} contains NaN or inf: {arr.tolist()}')
-    return arr
+__all__ = ['FlightPlan', 'plan_flight', 'Setpoint', 'predict']
 
 
 @dataclass(frozen=True)
@@ -90,7 +63,7 @@ class FlightPlan:
 
     def load_positions(self, cable_length: float) -> np.ndarray:
         """(T + 1, 3) predicted load positions [m]."""
-        return self.states[:, :3] + load_offset(self.states[:, 6:8], cable_length)
+        return self.states[:, P] + load_offset(self.states[:, ETA], cable_length)
 
     def sample(self, t: float) -> Setpoint:
         """The setpoint at ``t`` seconds after the flight began.
@@ -101,22 +74,28 @@ class FlightPlan:
         """
         if not math.isfinite(t) or t <= 0.0:
             s = self.states[0]
-            return Setpoint(s[:3].copy(), s[3:6].copy(), np.zeros(3), 0.0)
+            return Setpoint(s[P].copy(), s[V].copy(), np.zeros(3), 0.0)
         k = int(t // self.tau)
         if k >= len(self.actions):
             end = self.states[-1]
-            return Setpoint(end[:3].copy(), np.zeros(3), np.zeros(3), float(t))
+            return Setpoint(end[P].copy(), np.zeros(3), np.zeros(3), float(t))
         dt = t - k * self.tau
         s, a = self.states[k], self.actions[k]
-        return Setpoint(s[:3] + s[3:6] * dt + 0.5 * a * dt * dt, s[3:6] + a * dt, a.copy(),
+        return Setpoint(s[P] + s[V] * dt + 0.5 * a * dt * dt, s[V] + a * dt, a.copy(),
                         float(t))
 
-    def summary(self) -> dict:
-        return {'duration_s': round(self.duration, 3), 'reached': bool(self.reached),
-                'steps': len(self.actions),
-                'max_swing_deg': round(float(np.max(swing_deg(self.states))), 3),
-                'final_distance_m': round(float(np.linalg.norm(self.states[-1, :3]
-                                                                - self.goal)), 4)}
+    def summary(self) -> TrajectorySummary:
+        """The plan's :class:`TrajectorySummary` (distances to its goal)."""
+        relative = self.states.copy()
+        relative[:, P] -= self.goal
+        return TrajectorySummary.of_states(relative, self.tau, self.reached)
+
+    def describe(self) -> dict:
+        """The few figures the node logs for a new plan, rounded for reading."""
+        return self.summary().as_dict('duration_s', 'reached', 'steps', 'max_swing_deg',
+                                      'final_distance_m',
+                                      digits={'duration_s': 3, 'max_swing_deg': 3,
+                                              'final_distance_m': 4})
 
 
 def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: float,
@@ -129,34 +108,34 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
     """
     start = check_finite('start state', start)
     goal = check_finite('goal', goal)
-    if start.shape != (10,) or goal.shape != (3,):
+    if start.shape != (STATE_DIM,) or goal.shape != (3,):
         raise PlanningError('start must have 10 components and goal 3')
     if geofence is not None:
         if not geofence.contains(goal):
             raise PlanningError(f'goal {goal.tolist()} is outside the geofence '
                                 f'{list(geofence.minimum)}..{list(geofence.maximum)}')
-        if not geofence.contains(start[:3]):
-            raise PlanningError(f'start {start[:3].tolist()} is outside the geofence')
+        if not geofence.contains(start[P]):
+            raise PlanningError(f'start {start[P].tolist()} is outside the geofence')
     relative = start.copy()
-    relative[:3] -= goal
+    relative[P] -= goal
     result = rollout(planner, planner.model, relative[None], max_duration, arrival)
     states, actions = result.trajectory(0)
     states = states.copy()
-    states[:, :3] += goal
+    states[:, P] += goal
     plan = FlightPlan(goal=goal, states=states, actions=actions.copy(), tau=result.tau,
                       reached=bool(result.reached[0]))
     if not plan.reached:
-        left = np.linalg.norm(states[-1, :3] - goal)
+        left = np.linalg.norm(states[-1, P] - goal)
         raise PlanningError(f'cannot arrive within max_duration {max_duration:g} s '
                             f'({left:.2f} m short)')
-    if geofence is not None and not np.all(geofence.contains(states[:, :3])):
-        k = int(np.argmin(geofence.contains(states[:, :3])))
+    if geofence is not None and not np.all(geofence.contains(states[:, P])):
+        k = int(np.argmin(geofence.contains(states[:, P])))
         raise PlanningError(f'the planned path leaves the geofence at t={k * plan.tau:.2f} s '
-                            f'({states[k, :3].round(2).tolist()})')
+                            f'({states[k, P].round(2).tolist()})')
     return plan
 
 
-def predict(model, state: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
+def predict(model: Dynamics, state: np.ndarray, accelerations: np.ndarray) -> np.ndarray:
     """World-frame state (10,) after applying ``accelerations`` (k, 3), one per model step.
 
     Used to plan from where the vehicle and load will be when a new plan takes over, a short

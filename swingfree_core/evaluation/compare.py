@@ -18,11 +18,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import CABLE_LENGTH_M, HOLD_S
+from ..dynamics.models import PaperModel
+from ..dynamics.state import (
+    ETA,
+    LoadParams,
+    P,
+    angles_swing_deg,
+    swing_angles_from_positions,
+    swing_deg,
+)
+from ..logs.reader import FlightLog, LogError
+from ..planning.arrival import ArrivalRule
+from ..planning.summary import TrajectorySummary
 from .baselines import cubic, dp_lqr, execute
-from .evaluation import HOLD_S, hold
-from .flightlog import FlightLog, LogError
-from .metrics import ArrivalRule
-from .model import LoadParams, PaperModel, swing_angles_from_positions
+from .experiments import hold
 
 __all__ = ['FlightComparison', 'compare_flight']
 
@@ -37,7 +47,7 @@ class Series:
 
     @property
     def swing_deg(self) -> np.ndarray:
-        return np.degrees(np.linalg.norm(self.eta, axis=1))
+        return angles_swing_deg(self.eta)
 
 
 @dataclass
@@ -50,6 +60,14 @@ class FlightComparison:
 
 def _round(x):
     return None if x is None or not np.isfinite(x) else round(float(x), 4)
+
+
+_COMPARED = ('max_swing_deg', 'residual_swing_deg', 'arrival_time_s')
+
+
+def _compared(summary: TrajectorySummary) -> dict:
+    """The figures ``compare`` reports of each trajectory, rounded to 0.1 mdeg / 0.1 ms."""
+    return summary.as_dict(*_COMPARED, digits={key: 4 for key in _COMPARED})
 
 
 def _window_max(series: Series, t0: float, t1: float):
@@ -109,8 +127,8 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
     if not log.paths:
         raise LogError(f'{log.source}: no flight in this log (no planned_path message)')
     notes = list(log.problems)
-    cable = float(log.metadata.get('cable_length', 0.62)) if load is None else load.cable_length
-    load = load or LoadParams(cable_length=cable)
+    if load is None:
+        load = LoadParams(cable_length=float(log.metadata.get('cable_length', CABLE_LENGTH_M)))
     t_start, path_t, path_p = log.paths[plan_index]
     goal = path_p[-1]
     duration = float(path_t[-1] - path_t[0])
@@ -134,18 +152,17 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
     series = {'predicted': predicted}
     summary = {'source': log.source, 'plan_start': t_start, 'plan_duration_s': round(duration, 3),
                'goal': [round(float(x), 4) for x in goal], 'truncated': log.truncated,
-               'predicted': {'max_swing_deg': _round(np.max(predicted.swing_deg)),
-                             'residual_swing_deg': _round(np.max(np.degrees(np.linalg.norm(
-                                 pred_hold[:, 6:8], axis=1)))),
-                             'arrival_time_s': _round(duration)}}
+               'predicted': _compared(TrajectorySummary(
+                   max_swing_deg=float(np.max(predicted.swing_deg)),
+                   residual_swing_deg=float(np.max(swing_deg(pred_hold))),
+                   arrival_time_s=duration))}
 
     flown = _flown_series(log, t_start)
     rule = ArrivalRule.for_load(load)
     vehicle_rule = ArrivalRule(rule.radius, rule.speed, swing_deg=180.0)
     if flown is None:
         notes.append('no vehicle/load poses: nothing flown to compare')
-        summary['flown'] = {'max_swing_deg': None, 'residual_swing_deg': None,
-                            'arrival_time_s': None}
+        summary['flown'] = _compared(TrajectorySummary())
         summary['swing_rms_error_deg'] = summary['swing_correlation'] = None
     else:
         series['flown'] = flown
@@ -153,9 +170,9 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
         if flown.t[-1] < duration + HOLD_S - 0.1:
             notes.append(f'log ends {max(flown.t[-1] - duration, 0):.2f} s after the plan: '
                          'residual swing over that much only')
-        summary['flown'] = {'max_swing_deg': _round(_window_max(flown, 0.0, duration)),
-                            'residual_swing_deg': _round(residual),
-                            'arrival_time_s': _round(_flown_arrival(flown, goal, vehicle_rule))}
+        summary['flown'] = _compared(TrajectorySummary(
+            max_swing_deg=_window_max(flown, 0.0, duration), residual_swing_deg=residual,
+            arrival_time_s=_flown_arrival(flown, goal, vehicle_rule)))
         inside = (rel_t >= flown.t[0]) & (rel_t <= flown.t[-1])
         if inside.sum() >= 3:
             flown_at = np.interp(rel_t[inside], flown.t, flown.swing_deg)
@@ -173,11 +190,8 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
         states, _ = execute(controller, model, start)
         held = hold(model, states[-1][None])[:, 0]
         t = np.arange(len(states)) * tau
-        series[name] = Series(t, states[:, :3] + goal, states[:, 6:8])
-        summary[name] = {
-            'max_swing_deg': _round(np.max(np.degrees(np.linalg.norm(states[:, 6:8], axis=1)))),
-            'residual_swing_deg': _round(np.max(np.degrees(np.linalg.norm(held[:, 6:8],
-                                                                          axis=1)))),
-            'arrival_time_s': _round(duration) if rule.arrived(states[-1]) else None}
+        series[name] = Series(t, states[:, P] + goal, states[:, ETA])
+        summary[name] = _compared(TrajectorySummary.of_states(
+            states, tau, bool(rule.arrived(states[-1])), held))
     summary['notes'] = notes
     return FlightComparison(summary, series, goal, notes)

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..dynamics.state import make_state
+from ..planning.psi_file import load_psi
 from . import plots
-from .evaluation import SIMULATORS, START_SETS, compare_baselines, mission, table2, trajectories
-from .model import make_state
-from .value import load_psi
+from .experiments import SIMULATORS, START_SETS, compare_baselines, mission, table2, trajectories
 
 __all__ = ['EXPERIMENTS', 'run_experiment']
 
@@ -65,7 +65,7 @@ def _runs_table(runs, tau: float) -> tuple[list[dict], list[str]]:
 def _baselines(args, out: Path, progress) -> dict:
     psi = load_psi(args.psi_3d)['mean']
     start = make_state((-2.0, -2.0, 1.0))
-    result = {'tables': {}, 'files': []}
+    result: dict = {'tables': {}, 'files': []}
     lines = ['# Baselines from (-2,-2,1): learned (mean psi_3d) vs cubic, DP, ZV, ZVD of the '
              'same duration', '']
     for sim in SIMULATORS:
@@ -91,7 +91,7 @@ def _trajectories(args, out: Path, progress) -> dict:
     result = trajectories(psi)
     png = out / 'trajectories.png'
     plots.plot_trials(png, result, f'{len(psi)} learned psi from (-2,-2,1), paper model')
-    summary = {'trials': len(psi), 'reached_pct': float(100 * result.reached.mean()),
+    summary: dict = {'trials': len(psi), 'reached_pct': float(100 * result.reached.mean()),
                'arrival_time_s': [float(x) for x in result.arrival_time],
                'files': [str(png)]}
     (out / 'trajectories.json').write_text(json.dumps(summary, indent=1))

@@ -12,16 +12,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import ACTION_LIMIT_M_S2, ACTION_STEP_M_S2, MAX_DURATION_S, TAU_S
+from ..dynamics.models import PaperModel
+from ..dynamics.protocol import Dynamics
+from ..dynamics.state import STATE_DIM, swing_deg
+from ..errors import ConfigError
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
-from .metrics import ArrivalRule, swing_deg
-from .model import TAU, PaperModel
+from .arrival import ArrivalRule
 from .value import PsiBatch, ValueFunction
 
 __all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
 
-FINE_GRID = ActionGrid((-3.0, -3.0, -3.0), (3.0, 3.0, 3.0), 0.05)
+FINE_GRID = ActionGrid((-ACTION_LIMIT_M_S2,) * 3, (ACTION_LIMIT_M_S2,) * 3, ACTION_STEP_M_S2)
 
 
 class GreedyPlanner:
@@ -36,13 +40,13 @@ class GreedyPlanner:
     method : ``exact`` (fast exact grid argmax) or ``brute`` (full enumeration)
     """
 
-    def __init__(self, value: ValueFunction, grid: ActionGrid = FINE_GRID, model=None,
-                 method: str = 'exact') -> None:
+    def __init__(self, value: ValueFunction | PsiBatch, grid: ActionGrid = FINE_GRID,
+                 model: Dynamics | None = None, method: str = 'exact') -> None:
         if method not in ('exact', 'brute'):
-            raise ValueError(f"method must be 'exact' or 'brute', got {method!r}")
+            raise ConfigError(f"method must be 'exact' or 'brute', got {method!r}")
         self.value = value
         self.grid = grid
-        self.model = model if model is not None else PaperModel()
+        self.model: Dynamics = model if model is not None else PaperModel()
         self.method = method
         self._weights = None if self.batched else value.component_weights.tolist()
         self._lower = grid.lower.tolist()
@@ -60,7 +64,7 @@ class GreedyPlanner:
         """
         states = np.atleast_2d(states)
         value = self.value
-        if self.batched:
+        if isinstance(value, PsiBatch):
             value = value.take(np.arange(len(states)) if rows is None else rows)
         elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
             return self.grid.values(np.array([self.action_index_one(states[0])]))
@@ -73,7 +77,7 @@ class GreedyPlanner:
 
     def _choose_one(self, state):
         """(grid index, c, B) for one state, ``c + B a`` being the planning model's next state."""
-        c, B = self.model.affine_one(state)
+        c, B = self.model.affine_one(state)  # type: ignore[attr-defined]
         Qu, u = quadratic_from_affine(c, B, self._weights, self._lower, self.grid.step)
         return exact_grid_argmax_one(Qu, u, self._counts), c, B
 
@@ -96,7 +100,7 @@ class Rollout:
     actions: np.ndarray
     steps: np.ndarray
     reached: np.ndarray
-    tau: float = TAU
+    tau: float = TAU_S
 
     @property
     def arrival_time(self) -> np.ndarray:
@@ -118,8 +122,9 @@ class Rollout:
         return self.states[:k + 1, n], self.actions[:k, n]
 
 
-def rollout(planner: GreedyPlanner, simulator, starts: np.ndarray, max_duration: float = 15.0,
-            arrival: ArrivalRule = ArrivalRule()) -> Rollout:
+def rollout(planner: GreedyPlanner, simulator: Dynamics, starts: np.ndarray,
+            max_duration: float = MAX_DURATION_S, arrival: ArrivalRule = ArrivalRule()
+            ) -> Rollout:
     """Fly the greedy policy from each start (N, 10) until arrival or ``max_duration`` [s].
 
     A trajectory that starts inside the arrival rule has zero steps.
@@ -131,7 +136,7 @@ def rollout(planner: GreedyPlanner, simulator, starts: np.ndarray, max_duration:
     n = len(starts)
     tau = simulator.tau
     max_steps = int(round(max_duration / tau))
-    states = np.empty((max_steps + 1, n, 10))
+    states = np.empty((max_steps + 1, n, STATE_DIM))
     actions = np.zeros((max_steps, n, 3))
     states[0] = starts
     active = ~arrival.arrived(starts)
@@ -152,8 +157,8 @@ def rollout(planner: GreedyPlanner, simulator, starts: np.ndarray, max_duration:
     return Rollout(states=states, actions=actions, steps=steps, reached=reached, tau=tau)
 
 
-def _rollout_one(planner: GreedyPlanner, simulator, start: np.ndarray, max_duration: float,
-                 arrival: ArrivalRule) -> Rollout:
+def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
+                 max_duration: float, arrival: ArrivalRule) -> Rollout:
     """:func:`rollout` for one start, in plain floats (same actions, ~10x less overhead).
 
     When the simulator is the planning model itself, the next state is the ``c + B a`` the
@@ -165,7 +170,8 @@ def _rollout_one(planner: GreedyPlanner, simulator, start: np.ndarray, max_durat
         simulator.load == planner.model.load and simulator.tau == planner.model.tau
     grid_lower, step = planner._lower, planner.grid.step
     state = [float(x) for x in start]
-    states, actions = [state], []
+    states: list[list[float]] = [state]
+    actions: list[list[float]] = []
     reached = arrival.arrived_one(state)
     while not reached and len(actions) < max_steps:
         idx, c, B = planner._choose_one(state)
@@ -178,7 +184,7 @@ def _rollout_one(planner: GreedyPlanner, simulator, start: np.ndarray, max_durat
         actions.append(a)
         reached = arrival.arrived_one(state)
     k = len(actions)
-    all_states = np.empty((max_steps + 1, 1, 10))
+    all_states = np.empty((max_steps + 1, 1, STATE_DIM))
     all_states[:k + 1, 0] = states
     all_states[k + 1:, 0] = states[-1]
     all_actions = np.zeros((max_steps, 1, 3))

@@ -13,12 +13,14 @@ import time
 
 import numpy as np
 
-from .argmax import brute_force_argmax
-from .learning import TrainingConfig, run_trial, with_overrides
-from .metrics import ArrivalRule
-from .model import PaperModel, make_state
-from .planning import FINE_GRID, GreedyPlanner, rollout
-from .value import ValueFunction
+from ..defaults import MAX_DURATION_S
+from ..dynamics.models import PaperModel
+from ..dynamics.state import make_state
+from ..planning.argmax import brute_force_argmax
+from ..planning.arrival import ArrivalRule
+from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.learning import TrainingConfig, run_trial, with_overrides
+from ..planning.value import ValueFunction
 
 __all__ = ['machine_info', 'bench_planning', 'bench_training', 'run_benchmarks']
 
@@ -53,7 +55,7 @@ def bench_planning(repeats: int = 7, brute_steps: int | None = None) -> dict:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        result = rollout(planner, model, start, 15.0, NEVER_ARRIVE)
+        result = rollout(planner, model, start, MAX_DURATION_S, NEVER_ARRIVE)
         times.append(time.perf_counter() - t0)
     states, actions = result.trajectory(0)
     steps = len(actions) if brute_steps is None else min(brute_steps, len(actions))
