@@ -12,6 +12,8 @@ swingfree_planner:
     geofence_max: [2.0, 2.0, 2.5]
     frame_id: world
     mocap_timeout: 0.1        # s
+    mocap_future_tolerance: 0.05  # s, a pose stamped further ahead of the node clock is refused
+    mocap_resync_after: 0.5   # s, every pose refused (or this late) this long: re-anchor the clock
     velocity_window: 0.05     # s
     log_dir: ''               # one MCAP per flight here; '' = no logging
     log_after_arrival: 3.0    # s, a flight's log goes on this long after arrival

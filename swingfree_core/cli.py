@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -29,6 +30,27 @@ from .resources import params_dir
 __all__ = ['main']
 
 
+def _number(lo: float, hi: float, kind=float):
+    """An argparse type: a finite number from ``lo`` to ``hi``; anything else is one line
+    naming the argument and its range (argparse adds the name), exit status 2."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
+        if not math.isfinite(value) or not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f'{text} is out of range: must be from {lo:g} '
+                                             f'to {hi:g}')
+        return value
+    return parse
+
+
+POSITION = _number(-1e4, 1e4)       # [m]
+SPEED = _number(-100.0, 100.0)      # [m/s]
+ANGLE_DEG = _number(-80.0, 80.0)    # [deg]
+COUNT = _number(1, 100_000, int)
+
+
 def _trial(text: str) -> int | str:
     if text == 'mean':
         return text
@@ -42,9 +64,11 @@ def _trial(text: str) -> int | str:
 def _add_train(sub) -> None:
     p = sub.add_parser('train', help='learn psi by approximate value iteration')
     p.add_argument('--config', required=True, type=Path, help='training config (YAML)')
-    p.add_argument('--trials', type=int, help='number of trials (default: the config)')
-    p.add_argument('--iterations', type=int, help='iterations per trial (default: the config)')
-    p.add_argument('--workers', type=int, default=None, help='parallel processes (default: cores)')
+    p.add_argument('--trials', type=COUNT, help='number of trials (default: the config)')
+    p.add_argument('--iterations', type=COUNT,
+                   help='iterations per trial (default: the config)')
+    p.add_argument('--workers', type=_number(1, 256, int), default=None,
+                   help='parallel processes (default: cores)')
     p.add_argument('--seed', type=int, default=0, help='trial k uses seed + k')
     p.add_argument('--out', required=True, type=Path, help='psi file to write (YAML)')
     p.add_argument('--history', type=Path, help='also write the psi history (.npz)')
@@ -56,20 +80,22 @@ def _add_plan(sub) -> None:
     p = sub.add_parser('plan', help='generate a greedy trajectory to the goal')
     p.add_argument('--psi', required=True, type=Path, help='psi file (YAML)')
     p.add_argument('--trial', type=_trial, default='mean', help="trial index or 'mean'")
-    p.add_argument('--start', required=True, nargs=3, type=float, metavar=('X', 'Y', 'Z'),
+    p.add_argument('--start', required=True, nargs=3, type=POSITION, metavar=('X', 'Y', 'Z'),
                    help='start position [m], world frame')
-    p.add_argument('--goal', nargs=3, type=float, default=(0.0, 0.0, 0.0),
+    p.add_argument('--goal', nargs=3, type=POSITION, default=(0.0, 0.0, 0.0),
                    metavar=('X', 'Y', 'Z'), help='goal position [m], world frame')
-    p.add_argument('--velocity', nargs=3, type=float, default=(0.0, 0.0, 0.0),
+    p.add_argument('--velocity', nargs=3, type=SPEED, default=(0.0, 0.0, 0.0),
                    metavar=('VX', 'VY', 'VZ'), help='start velocity [m/s]')
-    p.add_argument('--swing', nargs=2, type=float, default=(0.0, 0.0),
+    p.add_argument('--swing', nargs=2, type=ANGLE_DEG, default=(0.0, 0.0),
                    metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
     p.add_argument('--simulator', choices=SIMULATOR_NAMES, default='paper')
     p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
-    p.add_argument('--action-step', type=float, default=ACTION_STEP_M_S2,
+    p.add_argument('--action-step', type=_number(0.005, 3.0), default=ACTION_STEP_M_S2,
                    help='action grid step [m/s^2]')
-    p.add_argument('--max-duration', type=float, default=MAX_DURATION_S, help='[s]')
-    p.add_argument('--cable-length', type=float, default=CABLE_LENGTH_M, help='[m]')
+    p.add_argument('--max-duration', type=_number(0.02, 600.0), default=MAX_DURATION_S,
+                   help='[s]')
+    p.add_argument('--cable-length', type=_number(0.05, 10.0), default=CABLE_LENGTH_M,
+                   help='[m]')
     p.add_argument('--brute-force', action='store_true',
                    help='enumerate every action (slow reference)')
     p.add_argument('--out', type=Path, help='write the trajectory as CSV')
@@ -81,7 +107,7 @@ def _add_evaluate(sub) -> None:
     from .evaluation.reports import EXPERIMENTS
     p = sub.add_parser('evaluate', help="reproduce the paper's experiments")
     p.add_argument('--experiment', required=True, choices=sorted(EXPERIMENTS))
-    p.add_argument('--trials', type=int, default=None, help='use the first N trials only')
+    p.add_argument('--trials', type=COUNT, default=None, help='use the first N trials only')
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--out', type=Path, default=Path('out/evaluation'), help='output directory')
     p.add_argument('--psi-3d', type=Path, default=_params('psi_3d.yaml'))
@@ -120,10 +146,13 @@ def _cmd_train(args) -> int:
     from .planning.learning import TrainingConfig, train, with_overrides
     from .planning.training_io import save_training
 
+    _check_writable(args.out)  # before training, not after
     try:
         config = TrainingConfig.from_yaml(args.config)
-    except (OSError, KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(f'{args.config}: bad training config: {exc}') from None
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, SwingfreeError):
+            raise
+        raise ConfigError(f'{args.config}: bad training config: {exc!r:.200}') from None
     if args.iterations:
         config = with_overrides(config, iterations=args.iterations)
     trials = args.trials or config.trials
@@ -146,6 +175,19 @@ def _cmd_train(args) -> int:
         print(f"wrote {args.out}: {summary['trials']} trials, mean psi {summary['mean']}")
         print(f"all psi_i < 0 in {summary['trials_all_negative']} of {summary['trials']} trials")
     return 0 if summary['trials_all_negative'] == summary['trials'] else 1
+
+
+def _check_writable(path: Path) -> None:
+    """ConfigError unless a file can be written at ``path`` (its directory is created)."""
+    existed = path.exists()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, 'a'):
+            pass
+    except OSError as exc:
+        raise ConfigError(f'--out {path}: cannot write there: {exc.strerror or exc}') from None
+    if not existed:
+        path.unlink()
 
 
 def _cmd_plan(args) -> int:

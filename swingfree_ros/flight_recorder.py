@@ -12,6 +12,7 @@ Files use the ROS 2 profile, ``cdr`` messages and ``ros2msg`` schemas, the layou
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import queue
@@ -111,11 +112,16 @@ class FlightRecorder:
         self._plan_id: int | None = None
         self._close_at: float | None = None
         self._thread: threading.Thread | None = None
+        self.lost_files = 0  # flights whose file failed (disk full, directory removed, ...)
         if self.log_dir is None:
             return
-        if not self.log_dir.is_dir():
-            self._fail(f"log_dir '{self.log_dir}' does not exist")
-        elif not _writable(self.log_dir):
+        # Like `ros2 bag record -o`, create the directory; give up only if that fails.
+        try:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            self._fail(f"log_dir '{self.log_dir}' cannot be created: {exc.strerror or exc}")
+            return
+        if not _writable(self.log_dir):
             self._fail(f"log_dir '{self.log_dir}' is not writable")
         else:
             self._thread = threading.Thread(target=self._run, name='flight-recorder',
@@ -124,17 +130,20 @@ class FlightRecorder:
 
     def stats(self) -> dict:
         return {'queued': self.queued, 'written': self.written, 'dropped': self.dropped,
-                'files': len(self.files_written), 'backlog': self._queue.qsize(),
-                'open': self._plan_id is not None}
+                'files': len(self.files_written), 'lost_files': self.lost_files,
+                'backlog': self._queue.qsize(), 'open': self._plan_id is not None}
 
     @property
     def enabled(self) -> bool:
-        return self._thread is not None and not self.error
+        """Recording flights: the directory was usable at start. A later failure (``error``)
+        loses that flight's file only; the next flight tries again."""
+        return self._thread is not None and self._thread.is_alive()
 
-    def _fail(self, message: str) -> None:
+    def _fail(self, message: str, disabled: bool = True) -> None:
         self.error = message
         if self.logger is not None:
-            self.logger.error(f'flight logging disabled: {message}; flying continues')
+            what = 'disabled' if disabled else 'lost data'
+            self.logger.error(f'flight logging {what}: {message}; flying continues')
 
     def start_flight(self, plan_id: int, t0: float) -> None:
         if self.enabled:
@@ -198,10 +207,16 @@ class FlightRecorder:
                 if item is not None and item[0] == 'open':
                     if current is not None:
                         current.close()
+                    # Recreated if it was removed since (the loss was reported then).
+                    self.log_dir.mkdir(parents=True, exist_ok=True)
                     path = self.log_dir / flight_file_name(item[1], time.time())
                     current = _FlightFile(path, dict(self.metadata, plan_id=item[1],
                                                      plan_start=item[2]))
                     self.files_written.append(path)
+                    if self.error:
+                        self.error = ''
+                        if self.logger is not None:
+                            self.logger.info(f'flight logging resumed in {path}')
                 elif item is not None and item[0] == 'close':
                     if current is not None:
                         current.close()
@@ -214,13 +229,18 @@ class FlightRecorder:
                 if current is not None and time.monotonic() - last_flush >= self.flush_period:
                     current.writer.flush()
                     last_flush = time.monotonic()
-            except OSError as exc:  # disk full, file removed, ...
+                    if not current.path.exists():
+                        # Writes to a removed file succeed and vanish: say so.
+                        raise FileNotFoundError(errno.ENOENT, 'the file or its directory was '
+                                                'removed')
+            except OSError as exc:  # disk full, directory removed, ...
+                self.lost_files += 1
                 self._fail(f'writing {getattr(current, "path", self.log_dir)} failed: '
-                           f'{exc.strerror or exc}')
+                           f'{exc.strerror or exc}; the rest of this flight is not recorded',
+                           disabled=False)
                 try:
                     if current is not None:
                         current.stream.close()
                 except OSError:
                     pass
                 current = None
-                return

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.srv import GetPlan
 from rclpy.node import Node
@@ -28,6 +27,7 @@ from std_msgs.msg import String
 
 from swingfree_core.dynamics.state import angles_swing_deg, swing_angles_from_positions
 from swingfree_core.errors import SwingfreeError
+from swingfree_core.yaml_io import load_yaml
 
 from .conversions import pose_position, stamp_seconds
 from .planner_node import STATUS_QOS
@@ -38,12 +38,7 @@ __all__ = ['MissionClient', 'load_waypoints', 'main']
 
 def load_waypoints(path: str | Path) -> tuple[str, np.ndarray]:
     """(frame id, waypoints (n, 3) [m]) of a mission file."""
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-    except OSError as exc:
-        raise SwingfreeError(f'{path}: cannot read the mission file: {exc.strerror}') from None
-    except yaml.YAMLError:
-        raise SwingfreeError(f'{path}: not valid YAML') from None
+    doc = load_yaml(path, 'mission file')
     if not isinstance(doc, dict) or 'waypoints' not in doc:
         raise SwingfreeError(f"{path}: expected a mapping with a 'waypoints' list")
     try:
@@ -96,6 +91,11 @@ class MissionClient(Node):
         request.goal.pose.position.x, request.goal.pose.position.y, \
             request.goal.pose.position.z = (float(v) for v in waypoint)
         request.goal.pose.orientation.w = 1.0
+        # The goal's stamp identifies this request: a refusal on `status` carries it back
+        # as `request_id`, so an older refusal is never taken for this one's.
+        request.goal.header.stamp = self.get_clock().now().to_msg()
+        request_id = request.goal.header.stamp.sec * 1_000_000_000 + \
+            request.goal.header.stamp.nanosec
         known = max((s.get('plan_id', 0) for s in self.statuses), default=0)
         t_call = time.monotonic()
         future = self.client.call_async(request)
@@ -103,8 +103,12 @@ class MissionClient(Node):
             return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': 'service timeout'}
         path = future.result().plan
         if not path.poses:
-            refusals = [s for s in self.statuses if s.get('refused')]
-            reason = refusals[-1]['reason'] if refusals else 'empty plan'
+            def refusal():
+                return next((s for s in self.statuses if s.get('refused')
+                             and s.get('request_id') == request_id), None)
+            self.spin_until(lambda: refusal() is not None, 2.0)
+            found = refusal()
+            reason = found['reason'] if found else 'refused (no status for this request)'
             return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': reason}
 
         def arrived():

@@ -1,4 +1,11 @@
-"""Parameter declaration with descriptors, and where the installed params/ directory is."""
+"""Parameter declaration from the core's specs, and where the installed params/ directory is.
+
+Every parameter is declared with its description, read-only (the nodes read them once, at
+start-up) and with dynamic typing, so that ``cable_length:=1`` (an integer) is accepted where
+a float is expected; the core's :func:`~swingfree_core.parameter_specs.validate` then checks
+kind and range. A name given on the command line or in a params file that the node does not
+have is refused with the closest valid name.
+"""
 
 from __future__ import annotations
 
@@ -7,18 +14,31 @@ from pathlib import Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from swingfree_core.errors import ConfigError
+from swingfree_core.parameter_specs import Param, unknown_names, validate
 from swingfree_core.resources import params_dir
 
 __all__ = ['declare_parameters', 'params_dir', 'default_psi_file']
 
 
-def declare_parameters(node: Node, spec: dict[str, tuple]) -> dict:
-    """Declare every ``name: (default, description)`` and return the current values."""
-    values = {}
-    for name, (default, description) in spec.items():
-        node.declare_parameter(name, default, ParameterDescriptor(description=description))
-        values[name] = node.get_parameter(name).value
-    return values
+def declare_parameters(node: Node, spec: dict[str, Param]) -> dict:
+    """Declare every parameter of ``spec`` and return the checked values.
+
+    Raises :class:`ConfigError` (one line naming the parameter and its range) for a value
+    out of range or of the wrong kind, and for an unknown parameter name.
+    """
+    raw = {}
+    for name, param in spec.items():
+        descriptor = ParameterDescriptor(description=param.description, read_only=True,
+                                         dynamic_typing=True)
+        node.declare_parameter(name, param.default, descriptor)
+        raw[name] = node.get_parameter(name).value
+    # rclpy keeps the overrides of the command line and params files; those that match no
+    # declared parameter would otherwise be ignored without a word.
+    problem = unknown_names(spec, getattr(node, '_parameter_overrides', {}))
+    if problem:
+        raise ConfigError(f'{problem} (node {node.get_name()})')
+    return validate(spec, raw)
 
 
 def default_psi_file(name: str) -> Path:

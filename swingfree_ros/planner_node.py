@@ -11,6 +11,7 @@ import math
 import struct
 import sys
 import threading
+import traceback
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -22,14 +23,15 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core import __version__
-from swingfree_core import defaults as d
 from swingfree_core.dynamics.estimation import MocapStateEstimator
+from swingfree_core.dynamics.mocap_clock import MocapClock
 from swingfree_core.dynamics.models import PaperModel
 from swingfree_core.dynamics.state import STATE_DIM, LoadParams, P, V
-from swingfree_core.errors import SwingfreeError
+from swingfree_core.errors import ConfigError, SwingfreeError
 from swingfree_core.flight.events import FlightState, StatusEvent
 from swingfree_core.flight.geofence import Geofence, PlanningError, check_finite
-from swingfree_core.flight.plan import plan_flight, predict
+from swingfree_core.flight.node_parameters import PLANNER_PARAMETERS
+from swingfree_core.flight.plan import Setpoint, plan_flight, predict
 from swingfree_core.flight.supervisor import FlightSupervisor
 from swingfree_core.logs.cdr import decode_pose_stamped
 from swingfree_core.planning.actions import ActionGrid
@@ -52,27 +54,7 @@ POSE_TYPE = 'geometry_msgs/msg/PoseStamped'
 STATUS_QOS = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-PARAMETERS = {
-    'psi_file': ('', 'psi file (YAML) of the learned value function; empty: the installed '
-                     'params/psi_3d.yaml'),
-    'psi_trial': ('mean', "which psi of the file: 'mean' or a trial index"),
-    'cable_length': (d.CABLE_LENGTH_M, 'cable length from attachment point to load centre [m]'),
-    'action_step': (d.ACTION_STEP_M_S2,
-                    'spacing of the acceleration grid (-3..3 m/s^2 per axis) [m/s^2]'),
-    'rate_hz': (1.0 / d.TAU_S, 'setpoint stream rate [Hz]; also the planning step'),
-    'max_duration': (d.MAX_DURATION_S, 'longest plan accepted [s]'),
-    'arrival_radius': (d.ARRIVAL_RADIUS_M,
-                       'default arrival radius when the request tolerance is 0 [m]'),
-    'geofence_min': ([-2.0, -2.0, 0.0], 'geofence lower corner (x, y, z), frame_id [m]'),
-    'geofence_max': ([2.0, 2.0, 2.5], 'geofence upper corner (x, y, z), frame_id [m]'),
-    'frame_id': (d.FRAME_ID, 'frame of goals, mocap poses and setpoints (ENU, z up)'),
-    'mocap_timeout': (0.1, 'mocap older than this is stale: no plan from it [s]'),
-    'velocity_window': (0.05, 'history used to estimate velocities and swing rates [s]'),
-    'log_dir': ('', 'directory for one MCAP flight log per plan; empty: no logging'),
-    'log_after_arrival': (d.HOLD_S, 'keep recording a flight this long after arrival [s]'),
-    'replan_lead': (0.1, 'a new plan takes over this long after its request, from the state '
-                         'then commanded; longer than planning takes [s]'),
-}
+PARAMETERS = PLANNER_PARAMETERS
 
 
 class PlannerNode(Node):
@@ -89,18 +71,30 @@ class PlannerNode(Node):
         self.log_after_arrival = float(p['log_after_arrival'])
         self.replan_lead = float(p['replan_lead'])
         self.load = LoadParams(cable_length=float(p['cable_length']))
-        self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
+        try:
+            self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
+        except ConfigError as exc:
+            raise ConfigError(f'parameters geofence_min, geofence_max: {exc}') from None
+        try:
+            grid = ActionGrid(step=p['action_step'])
+        except ConfigError as exc:
+            raise ConfigError(f"parameter 'action_step': {exc}") from None
         psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
-        # A bad file or trial raises PsiFileError: main() prints one line and exits with 2.
+        # A bad parameter, file or trial raises a SwingfreeError: main() prints one line and
+        # exits with 2.
         self.value = load_psi_file(psi_file, p['psi_trial'])
-        self.planner = GreedyPlanner(
-            self.value, ActionGrid(step=float(p['action_step'])),
-            PaperModel(self.load, tau=1.0 / self.rate_hz))
-        self.estimator = MocapStateEstimator(window=float(p['velocity_window']))
+        self.planner = GreedyPlanner(self.value, grid,
+                                     PaperModel(self.load, tau=1.0 / self.rate_hz))
+        self.estimator = MocapStateEstimator(
+            window=p['velocity_window'],
+            clock=MocapClock(future_tolerance=p['mocap_future_tolerance'],
+                             resync_after=p['mocap_resync_after']))
         self.supervisor = FlightSupervisor()
         self.lock = threading.Lock()
         self.rejected_frames = 0
         self.poses_received = 0
+        self._last_setpoint: Setpoint | None = None
+        self._seen_errors: set[tuple[str, str, str]] = set()
 
         self.recorder = FlightRecorder(
             p['log_dir'], metadata={'psi': self.value.psi.tolist(), 'psi_file': psi_file,
@@ -157,14 +151,29 @@ class PlannerNode(Node):
             self.get_logger().warn(f"{body} pose in frame '{frame}', expected "
                                    f"'{self.frame_id}': ignored", throttle_duration_sec=2.0)
             return
+        now = self.now()
         with self.lock:
-            ok = (self.estimator.add_vehicle if body == 'vehicle'
-                  else self.estimator.add_load)(stamp, position)
-            if ok and body == 'vehicle':
+            verdict = (self.estimator.add_vehicle if body == 'vehicle'
+                       else self.estimator.add_load)(stamp, position, now=now)
+            if verdict and body == 'vehicle':
                 self.supervisor.set_hold_if_unset(position)
-        if ok:
+        if verdict.resynced:
+            self._report(f'mocap clock re-anchored after {verdict.reason} stamps: offset '
+                         f'{self.estimator.clock.offset:+.3f} s (node minus mocap)', now)
+        elif not verdict:
+            self.get_logger().warn(
+                f'{body} pose refused ({verdict.reason}): stamp {stamp:.3f} s, node clock '
+                f'{now:.3f} s', throttle_duration_sec=2.0)
+        if verdict:
             self.poses_received += 1
             self.recorder.write_serialized(self.topics[f'{body}/pose'], POSE_TYPE, data, stamp)
+
+    def _report(self, reason: str, now: float) -> None:
+        """Log and publish a status line that changes no state."""
+        self.get_logger().warn(reason)
+        with self.lock:
+            event = self.supervisor.status(now, reason)
+        self._publish_status(event)
 
     def _on_intake_error(self, exc: BaseException) -> None:
         self.get_logger().error(f'mocap pose handling failed: {exc!r}',
@@ -173,16 +182,34 @@ class PlannerNode(Node):
     # Setpoint stream ----------------------------------------------------------------------
     def _on_tick(self) -> None:
         now = self.now()
-        with self.lock:
-            sp = self.supervisor.setpoint(now)
-            events = self.supervisor.pop_events()
+        try:
+            with self.lock:
+                sp = self.supervisor.setpoint(now)
+                events = self.supervisor.pop_events()
+        except Exception as exc:  # noqa: BLE001 - the stream must go on whatever happens
+            self._log_unexpected('the setpoint stream', exc)
+            sp, events = self._last_setpoint, []
+            if sp is not None:  # hold where the last good setpoint was, at rest
+                sp = Setpoint(sp.position, np.zeros(3), np.zeros(3), sp.time_from_start)
         if sp is not None:
+            self._last_setpoint = sp
             msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
                                 sp.time_from_start)
             self.setpoint_pub.publish(msg)
             self.recorder.write(self.topics['setpoint'], msg, now)
         for event in events:
             self._publish_status(event)
+
+    def _log_unexpected(self, where: str, exc: BaseException) -> None:
+        """Log an error that is a bug, with its traceback the first time it is seen."""
+        key = (where, type(exc).__name__, str(exc).splitlines()[0] if str(exc) else '')
+        if key in self._seen_errors:
+            self.get_logger().error(f'{where} failed again: {exc!r}',
+                                    throttle_duration_sec=5.0)
+            return
+        self._seen_errors.add(key)
+        trace = ''.join(traceback.format_exception(exc))
+        self.get_logger().error(f'{where} failed unexpectedly (the node goes on): {trace}')
 
     def _on_heartbeat(self) -> None:
         self.recorder.poll()
@@ -192,7 +219,8 @@ class PlannerNode(Node):
                 'mocap_age_s': _finite(self.estimator.age(now)),
                 'logging': self.recorder.error or ('on' if self.recorder.enabled else 'off'),
                 'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
-                'mocap_wakes': self.intake.wakes,
+                'mocap_wakes': self.intake.wakes, 'mocap_clock': self.estimator.clock.stats(),
+                'poses_refused_frame': self.rejected_frames,
                 'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}})
         self._publish_status(status)
 
@@ -210,13 +238,21 @@ class PlannerNode(Node):
     # Planning -----------------------------------------------------------------------------
     def _on_plan_request(self, request: GetPlan.Request, response: GetPlan.Response):
         now = self.now()
+        # The stamp of the goal's header, if the client set one, identifies the request, so
+        # that a refusal on `status` can be paired with it.
+        request_id = request.goal.header.stamp.sec * 1_000_000_000 + \
+            request.goal.header.stamp.nanosec or None
         try:
             plan, fly, t0 = self._plan(request, now)
-        except SwingfreeError as exc:
-            reason = str(exc)
+        except Exception as exc:  # noqa: BLE001 - no request may stop the node or its stream
+            if isinstance(exc, SwingfreeError):
+                reason = str(exc)
+            else:
+                reason = f'internal error: {type(exc).__name__}: {exc}'
+                self._log_unexpected('planning', exc)
             self.get_logger().error(f'plan_to_waypoint refused: {reason}')
             with self.lock:
-                self.supervisor.refuse(now, reason)
+                self.supervisor.refuse(now, reason, request_id)
                 events = self.supervisor.pop_events()
             for event in events:
                 self._publish_status(event)

@@ -4,45 +4,58 @@ and waiting on messages with a deadline."""
 from __future__ import annotations
 
 import gc
+import signal
 import sys
+import threading
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 __all__ = ['run_node', 'spin_until']
 
 
 def run_node(make_node, name: str, args: list[str] | None = None,
              fatal: tuple[type[BaseException], ...] = ()) -> int:
-    """Spin the node ``make_node()`` until Ctrl-C or shutdown; exit status 0.
+    """Spin the node ``make_node()`` until SIGINT, SIGTERM or shutdown; exit status 0.
 
     An exception of a ``fatal`` type while building the node (a bad parameter or file) is
     printed as one line, ``<name>: error: ...``, with exit status 2.
+
+    The signals are ours, not rclpy's: rclpy's handler shuts the context down at once, while
+    the node's own threads (setpoint stream, mocap intake, simulation loop) may still be
+    publishing, and a publish on a dead context raises in them (or left the executor waiting
+    forever). Here a signal only asks the spin loop to end; then the node stops its threads
+    and finishes its log, and only after that is the context shut down.
     """
-    rclpy.init(args=args)  # returns None on Jazzy: no `with rclpy.init()`
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     try:
         node = make_node()
     except fatal as exc:
         print(f'{name}: error: {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     # A full garbage collection scans every object alive since start-up (imports, numpy,
     # rclpy): 10-26 ms measured here, all of it holding the interpreter lock, long enough to
     # delay a 20 ms setpoint tick. Frozen objects are never scanned again.
     gc.freeze()
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     try:
-        rclpy.spin(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # Ctrl-C can land while the executor takes a message; rclpy then fails inside
-        # take_message because the context is already shut down. Only that case is a clean
-        # exit; any other runtime error is real.
-        if rclpy.ok():
-            raise
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        executor.remove_node(node)
         node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
         rclpy.try_shutdown()
     return 0
 

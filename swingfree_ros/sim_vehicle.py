@@ -17,11 +17,11 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from swingfree_core import defaults as d
 from swingfree_core.dynamics.mocap import MocapChannel
 from swingfree_core.dynamics.state import LoadParams
 from swingfree_core.dynamics.vehicle import TrackingGains, TrackingVehicle
 from swingfree_core.errors import SwingfreeError
+from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
 
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
@@ -30,22 +30,7 @@ from .stream import FixedRateLoop
 
 __all__ = ['SimVehicleNode', 'main']
 
-PARAMETERS = {
-    'initial_position': ([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]'),
-    'initial_swing': ([0.0, 0.0], 'start load angles (phi, theta) [rad]'),
-    'cable_length': (d.CABLE_LENGTH_M, 'cable length [m]'),
-    'mocap_rate_hz': (100.0, 'rate of the mocap poses [Hz]'),
-    'frame_id': (d.FRAME_ID, 'frame of the poses and of the setpoints it accepts'),
-    'noise_std': (0.0, 'Gaussian noise on each mocap coordinate [m]'),
-    'latency': (0.0, 'mocap delivery delay; stamps stay the capture time [s]'),
-    'dropout': (0.0, 'probability that a mocap sample is lost'),
-    'seed': (0, 'random seed of noise and dropouts'),
-    'kp': (TrackingGains.kp, 'position gain of the simulated autopilot [1/s^2]'),
-    'kd': (TrackingGains.kd, 'velocity gain of the simulated autopilot [1/s]'),
-    'lag': (TrackingGains.lag, 'first-order lag of the achieved acceleration [s]'),
-    'max_accel': (TrackingGains.max_accel, 'per-axis limit of the commanded acceleration '
-                                           '[m/s^2]'),
-}
+PARAMETERS = SIM_VEHICLE_PARAMETERS
 
 
 class SimVehicleNode(Node):

@@ -15,9 +15,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ROOT / 'swingfree_core'
 
-# Layer of each part of the core; a module may import only from parts of a lower layer or
+# Layer of each part of the core (the shared root modules first: errors and defaults, then the
+# helpers on them); a module may import only from parts of a lower layer or
 # from its own part. `logs` and `dynamics` are independent of each other.
-LAYERS = {'errors': 0, 'defaults': 0, 'resources': 0, '__init__': 0,
+LAYERS = {'errors': 0, 'defaults': 0, 'resources': 0.5, 'parameter_specs': 0.5, 'yaml_io': 0.5,
+          '__init__': 0,
           'logs': 1, 'dynamics': 1, 'planning': 2, 'flight': 3, 'evaluation': 4,
           'cli': 5, '__main__': 6}
 INDEPENDENT = {('logs', 'dynamics'), ('dynamics', 'logs')}

@@ -59,7 +59,7 @@ def test_a_plan_that_cannot_arrive_in_time_is_refused():
 
 
 def test_a_path_leaving_the_geofence_is_refused():
-    tight = Geofence((-1.05, -1.05, 0.95), (1.05, 1.05, 1.05))
+    tight = Geofence((-1.05, -1.05, 0.3), (1.05, 1.05, 1.05))  # room for the hanging load
     fast = make_state((-1.0, -1.0, 1.0), velocity=(0.0, 0.0, 1.5))
     with pytest.raises(PlanningError, match='leaves the geofence'):
         plan_flight(PLANNER, fast, GOAL, 15.0, ArrivalRule(), tight)

@@ -210,10 +210,13 @@ def test_kill_9_mid_flight_loses_at_most_about_a_second(ros, tmp_path):
     assert again.returncode == 2 and 'exists' in again.stderr  # never overwrites
 
 
-@pytest.mark.parametrize('log_dir,reason', [('/nonexistent/flights', 'does not exist'),
+@pytest.mark.parametrize('log_dir,reason', [('FILE/flights', 'cannot be created: Not a directory'),
                                             ('/sys', 'is not writable')])
 def test_a_bad_log_dir_is_reported_and_flying_goes_on(ros, tmp_path, log_dir, reason):
     ns = '/nolog' + str(abs(hash(log_dir)) % 1000)
+    if log_dir.startswith('FILE'):  # a path through a regular file can never be created
+        (tmp_path / 'file').write_text('')
+        log_dir = str(tmp_path / 'file' / 'flights')
     sim = NodeProcess('sim_vehicle', ns, {}, tmp_path / 'sim.log')
     planner = NodeProcess('planner_node', ns, {'log_dir': log_dir}, tmp_path / 'planner.log')
     probe = Probe(ns)
@@ -258,7 +261,7 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
         planner.send_signal(signal.SIGINT)
         planner.wait(10)
         sim.stop()
-    assert 'flight logging disabled: writing' in (tmp_path / 'planner.log').read_text()
+    assert 'flight logging lost data: writing' in (tmp_path / 'planner.log').read_text()
 
 
 def test_an_existing_file_is_never_overwritten(tmp_path):
@@ -308,3 +311,42 @@ def test_pose_decoding_matches_rclpy_serialization(frame):
     assert position == (1.5, -2.25, 1e-3) and decoded_frame == frame
     with pytest.raises(ValueError):
         decode_pose_stamped(serialize_message(msg)[:30])
+
+
+def test_a_missing_log_dir_is_created_and_a_removed_one_is_recreated(tmp_path):
+    """Like `ros2 bag record -o`: the directory is made; a directory removed mid-flight loses
+    that flight's file, which is reported, and the next flight recreates it."""
+    import shutil
+
+    from std_msgs.msg import String
+
+    from swingfree_ros.flight_recorder import FlightRecorder
+    log_dir = tmp_path / 'new' / 'flights'
+    rec = FlightRecorder(str(log_dir), metadata={'cable_length': 0.62}, flush_period=0.05)
+    try:
+        assert rec.enabled and log_dir.is_dir() and not rec.error
+        rec.start_flight(1, 0.0)
+        for k in range(20):
+            rec.write('/status', String(data=f'a{k}'), 0.01 * k)
+        deadline = time.monotonic() + 5.0
+        while rec.written < 20 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        shutil.rmtree(tmp_path / 'new')
+        deadline = time.monotonic() + 5.0
+        while not rec.error and time.monotonic() < deadline:
+            rec.write('/status', String(data='lost'), 1.0)
+            time.sleep(0.02)
+        assert 'removed' in rec.error and rec.stats()['lost_files'] == 1
+        rec.finish_flight(1)
+        rec.start_flight(2, 2.0)
+        for k in range(10):
+            rec.write('/status', String(data=f'b{k}'), 2.0 + 0.01 * k)
+        deadline = time.monotonic() + 5.0
+        while not list(log_dir.glob('*plan0002.mcap')) and time.monotonic() < deadline:
+            time.sleep(0.01)
+    finally:
+        rec.close()
+    (second,) = log_dir.glob('*plan0002.mcap')
+    assert not rec.error
+    with AnyReader([second]) as reader:
+        assert [c.msgcount for c in reader.connections] == [10]

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import yaml
 
+from swingfree_core.parameter_specs import defaults_of
 from swingfree_ros import planner_node, sim_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,7 +71,7 @@ def test_versions_agree():
 
 
 def _declared_defaults(spec: dict) -> dict:
-    return {name: default for name, (default, _) in spec.items()}
+    return defaults_of(spec)
 
 
 def test_planner_yaml_holds_the_declared_defaults():

@@ -20,6 +20,7 @@ from collections import deque
 import numpy as np
 
 from ..errors import SwingfreeError
+from .mocap_clock import MocapClock, StampVerdict
 from .state import swing_angles_from_positions
 
 __all__ = ['MocapStateEstimator', 'StateUnavailable']
@@ -47,30 +48,40 @@ class MocapStateEstimator:
         Length of the history used for the rates [s].
     max_samples : int
         Upper bound on the stored history per body.
+    clock : MocapClock
+        Stamp sanity (future, backwards, re-synchronization); times in the history are node
+        times, ``stamp + clock.offset``.
     """
 
-    def __init__(self, window: float = 0.05, max_samples: int = 200) -> None:
+    def __init__(self, window: float = 0.05, max_samples: int = 200,
+                 clock: MocapClock | None = None) -> None:
         self.window = float(window)
         self.vehicle: deque[tuple[float, np.ndarray]] = deque(maxlen=max_samples)
         self.load: deque[tuple[float, np.ndarray]] = deque(maxlen=max_samples)
+        self.clock = clock if clock is not None else MocapClock()
+        self.refused_positions = 0  # NaN, inf or wrong shape
 
-    @staticmethod
-    def _add(history: deque, stamp: float, position) -> bool:
+    def _add(self, history: deque, stamp: float, position, now: float | None) -> StampVerdict:
         p = np.asarray(position, float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)) or not math.isfinite(stamp):
-            return False
-        if history and stamp <= history[-1][0]:
-            return False  # out of order or duplicate: keep the history monotonic
-        history.append((float(stamp), p))
-        return True
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            self.refused_positions += 1
+            return StampVerdict(False, stamp, 'position not finite')
+        verdict = self.clock.check(float(stamp), now, history[-1][0] if history else None)
+        if verdict.resynced:
+            self.vehicle.clear()
+            self.load.clear()
+        if verdict.accepted:
+            history.append((verdict.time, p))
+        return verdict
 
-    def add_vehicle(self, stamp: float, position) -> bool:
-        """Record a vehicle position [m] at ``stamp`` [s]; False if it was refused."""
-        return self._add(self.vehicle, stamp, position)
+    def add_vehicle(self, stamp: float, position, now: float | None = None) -> StampVerdict:
+        """Record a vehicle position [m] at ``stamp`` [s], received at node time ``now``
+        (None: no check against the node's clock); the verdict says whether it was taken."""
+        return self._add(self.vehicle, stamp, position, now)
 
-    def add_load(self, stamp: float, position) -> bool:
-        """Record a load position [m] at ``stamp`` [s]; False if it was refused."""
-        return self._add(self.load, stamp, position)
+    def add_load(self, stamp: float, position, now: float | None = None) -> StampVerdict:
+        """Record a load position [m]; see :meth:`add_vehicle`."""
+        return self._add(self.load, stamp, position, now)
 
     @property
     def has_vehicle(self) -> bool:

@@ -11,10 +11,10 @@ import json
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..dynamics.state import make_state
 from ..planning.psi_file import load_psi
+from ..yaml_io import load_yaml
 from . import plots
 from .experiments import SIMULATORS, START_SETS, compare_baselines, mission, table2, trajectories
 
@@ -108,7 +108,7 @@ def _trajectories(args, out: Path, progress) -> dict:
 
 def _waypoints(args, out: Path, progress) -> dict:
     psi = load_psi(args.psi_2d)['mean']
-    doc = yaml.safe_load(Path(args.mission).read_text())
+    doc = load_yaml(args.mission, 'mission file')
     waypoints = np.asarray(doc['waypoints'], float)
     start = doc.get('start', [-1.0, -1.0, 1.0])
     segments = mission(psi, waypoints, start, seed=args.seed)

@@ -103,17 +103,25 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
     """Plan from a world-frame state (10,) to ``goal`` (3,) with the greedy policy.
 
     Raises :class:`PlanningError` for a non-finite input, a goal or start outside the
-    geofence, a path that would leave it, or a plan that cannot arrive within
-    ``max_duration``.
+    geofence, a goal whose hanging load would be outside it, a vehicle or load path that would
+    leave it (the load predicted with the planning model's cable), or a plan that cannot
+    arrive within ``max_duration``.
     """
     start = check_finite('start state', start)
     goal = check_finite('goal', goal)
     if start.shape != (STATE_DIM,) or goal.shape != (3,):
         raise PlanningError('start must have 10 components and goal 3')
+    cable = planner.model.load.cable_length
     if geofence is not None:
         if not geofence.contains(goal):
             raise PlanningError(f'goal {goal.tolist()} is outside the geofence '
                                 f'{list(geofence.minimum)}..{list(geofence.maximum)}')
+        hanging = goal - np.array([0.0, 0.0, cable])
+        if not geofence.contains(hanging):
+            raise PlanningError(f'at goal {goal.tolist()} the load would hang at '
+                                f'{hanging.round(3).tolist()}, outside the geofence '
+                                f'{list(geofence.minimum)}..{list(geofence.maximum)} '
+                                f'(cable {cable:g} m)')
         if not geofence.contains(start[P]):
             raise PlanningError(f'start {start[P].tolist()} is outside the geofence')
     relative = start.copy()
@@ -128,10 +136,13 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
         left = np.linalg.norm(states[-1, P] - goal)
         raise PlanningError(f'cannot arrive within max_duration {max_duration:g} s '
                             f'({left:.2f} m short)')
-    if geofence is not None and not np.all(geofence.contains(states[:, P])):
-        k = int(np.argmin(geofence.contains(states[:, P])))
-        raise PlanningError(f'the planned path leaves the geofence at t={k * plan.tau:.2f} s '
-                            f'({states[k, P].round(2).tolist()})')
+    if geofence is not None:
+        for body, points in (('path', states[:, P]), ('load path', plan.load_positions(cable))):
+            inside = geofence.contains(points)
+            if not np.all(inside):
+                k = int(np.argmin(inside))
+                raise PlanningError(f'the planned {body} leaves the geofence at '
+                                    f't={k * plan.tau:.2f} s ({points[k].round(2).tolist()})')
     return plan
 
 

@@ -12,18 +12,19 @@ cost). Deviations from the paper and the reasons are in ``docs/method.md``:
 
 from __future__ import annotations
 
+import multiprocessing as mp
 import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.optimize import nnls
 
 from ..dynamics.models import PaperModel
 from ..dynamics.state import STATE_DIM, LoadParams
 from ..errors import ConfigError
+from ..yaml_io import load_yaml
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .value import Reward, ValueFunction, features
@@ -65,13 +66,31 @@ class TrainingConfig:
     reward: Reward = field(default_factory=Reward)
     load: LoadParams = field(default_factory=LoadParams)
 
+    def __post_init__(self) -> None:
+        checks = [('gamma', self.gamma, 0.0 < self.gamma < 1.0, 'between 0 and 1 (exclusive)'),
+                  ('iterations', self.iterations, self.iterations >= 1, 'at least 1'),
+                  ('trials', self.trials, self.trials >= 1, 'at least 1'),
+                  ('samples.initial', self.samples_initial, self.samples_initial >= 5,
+                   'at least 5'),
+                  ('samples.growth', self.samples_growth, self.samples_growth >= 0,
+                   'at least 0'),
+                  ('tail_fraction', self.tail_fraction, 0.0 < self.tail_fraction <= 1.0,
+                   'in (0, 1]')]
+        for name, value, ok, allowed in checks:
+            if not ok:
+                raise ConfigError(f'training config: {name} = {value!r} must be {allowed}')
+        if len(self.box_min) != 10 or len(self.box_max) != 10 or \
+                not all(lo < hi for lo, hi in zip(self.box_min, self.box_max)):
+            raise ConfigError('training config: sampling_box needs min < max in every one of '
+                              'the 10 components')
+
     def samples_at(self, k: int) -> int:
         """Number of samples drawn in iteration ``k`` (0-based)."""
         return int(round(self.samples_initial + self.samples_growth * k))
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> 'TrainingConfig':
-        doc = yaml.safe_load(Path(path).read_text())
+        doc = load_yaml(path, 'training config')
         box = doc['sampling_box']
         deg = np.pi / 180.0
 
@@ -186,7 +205,9 @@ def train(config: TrainingConfig, seed: int = 0, trials: int | None = None,
             if on_trial_done:
                 on_trial_done(results[-1])
         return results
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # Spawned, not forked: the caller may have threads (numpy's, a progress bar's), and a fork
+    # of a multi-threaded process can deadlock.
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context('spawn')) as pool:
         for result in pool.map(_trial_worker, jobs):
             results.append(result)
             if on_trial_done:

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..errors import ConfigError
+from ..yaml_io import load_yaml
 from .value import PsiFileError, ValueFunction, check_psi
 
 __all__ = ['load_psi', 'load_psi_file', 'save_psi_file']
@@ -23,18 +25,12 @@ def load_psi(path: str | Path) -> dict:
     value for a missing file, bad YAML, a wrong length, NaN or a non-negative component.
     """
     path = Path(path)
+    if not path.exists():
+        raise PsiFileError(f'{path}: psi file not found')
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise PsiFileError(f'{path}: psi file not found') from None
-    except OSError as exc:
-        raise PsiFileError(f'{path}: cannot read psi file: {exc.strerror}') from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' at line {mark.line + 1}' if mark is not None else ''
-        raise PsiFileError(f'{path}: not valid YAML{where}') from None
+        doc = load_yaml(path, 'psi file')
+    except ConfigError as exc:
+        raise PsiFileError(str(exc)) from None
     if not isinstance(doc, dict) or 'psi' not in doc:
         raise PsiFileError(f"{path}: expected a mapping with a 'psi' key")
     psi = doc['psi']

@@ -16,10 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.state import ETA, ETA_DOT, P, V
-from ..errors import SwingfreeError
+from ..errors import ConfigError
 
 __all__ = ['features', 'Reward', 'ValueFunction', 'PsiBatch', 'PsiFileError', 'check_psi',
            'BLOCK_OF_COMPONENT']
+
+PSI_MIN_MAGNITUDE, PSI_MAX_MAGNITUDE = 1e-9, 1e15
 
 # Which feature (psi index) each of the 10 state components belongs to.
 BLOCK_OF_COMPONENT = np.array([0, 0, 0, 1, 1, 1, 2, 2, 3, 3])
@@ -69,17 +71,23 @@ class Reward:
         return c1 * r1 + c2 * r2 + c3 * r3
 
 
-class PsiFileError(SwingfreeError, ValueError):
+class PsiFileError(ConfigError):
     """A psi file or psi vector that cannot be used; the message is one line for the user."""
+
+
+def _short(value, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + '...'
 
 
 def check_psi(psi, where: str) -> np.ndarray:
     try:
         arr = np.asarray(psi, dtype=float)
     except (TypeError, ValueError):
-        raise PsiFileError(f'{where}: psi must be 4 numbers, got {psi!r}') from None
+        raise PsiFileError(f'{where}: psi must be 4 numbers, got {_short(psi)}') from None
     if arr.shape != (4,):
-        raise PsiFileError(f'{where}: psi must have 4 components, got {arr.size}: {psi!r}')
+        raise PsiFileError(f'{where}: psi must have 4 components, got {arr.size}: '
+                           f'{_short(psi)}')
     for i, value in enumerate(arr):
         if not math.isfinite(value):
             raise PsiFileError(f'{where}: psi[{i}] is {value}, not a finite number')
@@ -87,6 +95,12 @@ def check_psi(psi, where: str) -> np.ndarray:
             raise PsiFileError(
                 f'{where}: psi[{i}] = {value:g} >= 0; every component must be negative '
                 '(Proposition A.1), otherwise the value function has no maximum at the goal')
+        if not PSI_MIN_MAGNITUDE <= -value <= PSI_MAX_MAGNITUDE:
+            # The greedy action depends on psi's ratios only, but the exact argmax divides by
+            # its components: magnitudes near under- or overflow make it meaningless.
+            raise PsiFileError(
+                f'{where}: psi[{i}] = {value:g}: each |psi_i| must be from '
+                f'{PSI_MIN_MAGNITUDE:g} to {PSI_MAX_MAGNITUDE:g}')
     return arr
 
 

@@ -1,0 +1,78 @@
+"""The parameters of the planner node and the simulated vehicle: default, unit, range.
+
+``params/planner.yaml`` and ``params/sim_vehicle.yaml`` hold exactly these defaults (tested).
+Ranges keep every plan bounded in time and memory before it starts: at most
+``max_duration * rate_hz`` = 60 000 steps.
+"""
+
+from __future__ import annotations
+
+from .. import defaults as d
+from ..dynamics.vehicle import TrackingGains
+from ..parameter_specs import Param
+
+__all__ = ['PLANNER_PARAMETERS', 'SIM_VEHICLE_PARAMETERS']
+
+PLANNER_PARAMETERS = {
+    'psi_file': Param('', 'psi file (YAML) of the learned value function; empty: the installed '
+                          'params/psi_3d.yaml', 'str'),
+    'psi_trial': Param('mean', "which psi of the file: 'mean' or a trial index", 'trial'),
+    'cable_length': Param(d.CABLE_LENGTH_M, 'cable length from attachment point to load '
+                                            'centre [m]', minimum=0.05, maximum=10.0),
+    'action_step': Param(d.ACTION_STEP_M_S2, 'spacing of the acceleration grid (-3..3 m/s^2 '
+                                             'per axis) [m/s^2]', minimum=0.005, maximum=3.0),
+    'rate_hz': Param(1.0 / d.TAU_S, 'setpoint stream rate [Hz]; also the planning step',
+                     minimum=1.0, maximum=500.0),
+    'max_duration': Param(d.MAX_DURATION_S, 'longest plan accepted [s]', minimum=0.1,
+                          maximum=120.0),
+    'arrival_radius': Param(d.ARRIVAL_RADIUS_M, 'default arrival radius when the request '
+                                                'tolerance is 0 [m]', minimum=0.001,
+                            maximum=10.0),
+    'geofence_min': Param([-2.0, -2.0, 0.0], 'geofence lower corner (x, y, z), frame_id [m]; '
+                                             'vehicle and load stay inside', 'vec3',
+                          minimum=-1e4, maximum=1e4),
+    'geofence_max': Param([2.0, 2.0, 2.5], 'geofence upper corner (x, y, z), frame_id [m]',
+                          'vec3', minimum=-1e4, maximum=1e4),
+    'frame_id': Param(d.FRAME_ID, 'frame of goals, mocap poses and setpoints (ENU, z up)',
+                      'str'),
+    'mocap_timeout': Param(0.1, 'mocap older than this is stale: no plan from it [s]',
+                           minimum=0.001, maximum=10.0),
+    'mocap_future_tolerance': Param(0.05, 'a pose stamped further ahead of the node clock is '
+                                          'refused [s]', minimum=0.0, maximum=10.0),
+    'mocap_resync_after': Param(0.5, 'every pose refused or this late for this long: '
+                                     're-anchor the mocap clock [s]', minimum=0.05,
+                                maximum=60.0),
+    'velocity_window': Param(0.05, 'history used to estimate velocities and swing rates [s]',
+                             minimum=0.005, maximum=1.0),
+    'log_dir': Param('', 'directory for one MCAP flight log per plan (created if missing); '
+                         'empty: no logging', 'str'),
+    'log_after_arrival': Param(d.HOLD_S, 'keep recording a flight this long after arrival [s]',
+                               minimum=0.0, maximum=600.0),
+    'replan_lead': Param(0.1, 'a new plan takes over this long after its request, from the '
+                              'state then commanded; longer than planning takes [s]',
+                         minimum=0.02, maximum=5.0),
+}
+
+SIM_VEHICLE_PARAMETERS = {
+    'initial_position': Param([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]',
+                              'vec3', minimum=-1e4, maximum=1e4),
+    'initial_swing': Param([0.0, 0.0], 'start load angles (phi, theta) [rad]', 'vec2',
+                           minimum=-1.5, maximum=1.5),
+    'cable_length': Param(d.CABLE_LENGTH_M, 'cable length [m]', minimum=0.05, maximum=10.0),
+    'mocap_rate_hz': Param(100.0, 'rate of the mocap poses [Hz]', minimum=1.0, maximum=2000.0),
+    'frame_id': Param(d.FRAME_ID, 'frame of the poses and of the setpoints it accepts', 'str'),
+    'noise_std': Param(0.0, 'Gaussian noise on each mocap coordinate [m]', minimum=0.0,
+                       maximum=1.0),
+    'latency': Param(0.0, 'mocap delivery delay; stamps stay the capture time [s]',
+                     minimum=0.0, maximum=10.0),
+    'dropout': Param(0.0, 'probability that a mocap sample is lost', minimum=0.0, maximum=1.0),
+    'seed': Param(0, 'random seed of noise and dropouts', 'int', minimum=0, maximum=2**63 - 1),
+    'kp': Param(TrackingGains.kp, 'position gain of the simulated autopilot [1/s^2]',
+                minimum=0.0, maximum=1e4),
+    'kd': Param(TrackingGains.kd, 'velocity gain of the simulated autopilot [1/s]',
+                minimum=0.0, maximum=1e4),
+    'lag': Param(TrackingGains.lag, 'first-order lag of the achieved acceleration [s]',
+                 minimum=0.0, maximum=10.0),
+    'max_accel': Param(TrackingGains.max_accel, 'per-axis limit of the commanded acceleration '
+                                                '[m/s^2]', minimum=0.01, maximum=100.0),
+}
