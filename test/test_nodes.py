@@ -74,9 +74,9 @@ def test_a_start_pose_plans_without_flying(system):
     probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     before = probe.setpoints[-1][2]
     flights = len(probe.events('flying'))
-    path = probe.request((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.5))
+    path = probe.request((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.8))
     first = path.poses[0].pose.position
-    assert (first.x, first.y, first.z) == (-1.5, 1.5, 0.5) and len(path.poses) > 50
+    assert (first.x, first.y, first.z) == (-1.5, 1.5, 0.8) and len(path.poses) > 50
     probe.spin_for(0.3)
     assert len(probe.events('flying')) == flights
     np.testing.assert_allclose(probe.setpoints[-1][2], before, atol=1e-9)
@@ -91,6 +91,7 @@ BAD_REQUESTS = {
                     "start frame 'odom'"),
     'outside_fence': (dict(goal=(0.0, 5.0, 1.0)), 'outside the geofence'),
     'below_ground': (dict(goal=(0.0, 0.0, -0.5)), 'outside the geofence'),
+    'load_in_floor': (dict(goal=(0.5, 0.5, 0.3)), 'the load would hang at [0.5, 0.5, -0.32]'),
     'nan_tolerance': (dict(goal=(0.0, 0.0, 1.0), tolerance=math.nan), 'tolerance must be'),
 }
 
@@ -181,8 +182,9 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
         sim.stop()
-        n = len(probe.vehicle)
-        assert probe.spin_until(lambda: len(probe.setpoints) > 20, 5.0)
+        assert probe.spin_until(lambda: len(probe.setpoints) > 20, 5.0)  # drains the queue
+        n, m = len(probe.vehicle), len(probe.setpoints)
+        assert probe.spin_until(lambda: len(probe.setpoints) > m + 10, 5.0)
         assert len(probe.vehicle) <= n + 1  # the mocap really is gone
         assert len(probe.request((0.0, 0.0, 1.0)).poses) == 0
         assert probe.spin_until(lambda: any('mocap is stale' in s['reason']
