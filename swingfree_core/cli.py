@@ -149,9 +149,9 @@ def _cmd_train(args) -> int:
     _check_writable(args.out)  # before training, not after
     try:
         config = TrainingConfig.from_yaml(args.config)
+    except SwingfreeError:
+        raise
     except (KeyError, TypeError, ValueError) as exc:
-        if isinstance(exc, SwingfreeError):
-            raise
         raise ConfigError(f'{args.config}: bad training config: {exc!r:.200}') from None
     if args.iterations:
         config = with_overrides(config, iterations=args.iterations)

@@ -2,10 +2,10 @@
 
 Each :class:`Param` has a default, a description, a kind (``float``, ``int``, ``str``,
 ``vec3``, ``vec2``, ``trial``: 'mean' or an index) and, for numbers, an allowed closed
-range. :func:`validate` turns raw
-values (as ROS hands them over: an integer where a float is expected is fine) into checked
-ones, or raises :class:`~swingfree_core.errors.ConfigError` with one line naming the parameter
-and what it may be. Unknown names are refused with the closest valid one.
+range. :func:`validate` turns raw values (as ROS hands them over: an integer where a float is
+expected is fine) into checked ones, or raises :class:`~swingfree_core.errors.ConfigError`
+with one line naming the parameter and what it may be. Unknown names are refused with the
+closest valid one.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ from std_msgs.msg import String
 
 from swingfree_core.dynamics.state import angles_swing_deg, swing_angles_from_positions
 from swingfree_core.errors import SwingfreeError
+from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_core.yaml_io import load_yaml
 
 from .conversions import pose_position, stamp_seconds
@@ -94,8 +95,7 @@ class MissionClient(Node):
         # The goal's stamp identifies this request: a refusal on `status` carries it back
         # as `request_id`, so an older refusal is never taken for this one's.
         request.goal.header.stamp = self.get_clock().now().to_msg()
-        request_id = request.goal.header.stamp.sec * 1_000_000_000 + \
-            request.goal.header.stamp.nanosec
+        request_id = stamp_nanoseconds(request.goal.header.stamp)
         known = max((s.get('plan_id', 0) for s in self.statuses), default=0)
         t_call = time.monotonic()
         future = self.client.call_async(request)

@@ -34,6 +34,7 @@ from swingfree_core.flight.node_parameters import PLANNER_PARAMETERS
 from swingfree_core.flight.plan import Setpoint, plan_flight, predict
 from swingfree_core.flight.supervisor import FlightSupervisor
 from swingfree_core.logs.cdr import decode_pose_stamped
+from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner
@@ -240,8 +241,7 @@ class PlannerNode(Node):
         now = self.now()
         # The stamp of the goal's header, if the client set one, identifies the request, so
         # that a refusal on `status` can be paired with it.
-        request_id = request.goal.header.stamp.sec * 1_000_000_000 + \
-            request.goal.header.stamp.nanosec or None
+        request_id = stamp_nanoseconds(request.goal.header.stamp) or None
         try:
             plan, fly, t0 = self._plan(request, now)
         except Exception as exc:  # noqa: BLE001 - no request may stop the node or its stream

@@ -22,6 +22,15 @@ def python() -> str:
     return sys.executable
 
 
+@pytest.fixture(scope='module')
+def ros():
+    """rclpy initialized for the test-side nodes of one test module."""
+    import rclpy  # only node tests need it
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
 def pytest_configure(config):
     # One domain per test run (pid-derived, within the 0..101 range Fast DDS allows on Linux)
     # so concurrent runs on one machine never see each other's nodes.

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from mcap.reader import make_reader
 from ros_harness import BIN, NodeProcess, Probe
 from rosbags.highlevel import AnyReader
@@ -24,13 +23,6 @@ from swingfree_core.logs.records import LogError
 
 TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
           'status'}
-
-
-@pytest.fixture(scope='module')
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
 
 
 def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wait_log=True):

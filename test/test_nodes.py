@@ -13,13 +13,6 @@ HOME = (-1.0, -1.0, 1.0)
 
 
 @pytest.fixture(scope='module')
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
-
-
-@pytest.fixture(scope='module')
 def system(ros, tmp_path_factory):
     """Planner + simulated vehicle in namespace /t, as `ros2 run` would start them."""
     logs = tmp_path_factory.mktemp('t')

@@ -6,20 +6,12 @@ import signal
 import time
 
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe
 from rosbags.highlevel import AnyReader
 
 HOME = (-1.0, -1.0, 1.0)
-
-
-@pytest.fixture(scope='module')
-def ros():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
 
 
 def max_step(setpoints) -> float:

@@ -113,7 +113,7 @@ def shaped(start: np.ndarray, duration: float, shaper: tuple[np.ndarray, np.ndar
     base = duration - times[-1]
     if base <= 0:
         raise ConfigError(f'{name}: duration {duration:.2f} s is shorter than the shaper '
-                         f'({times[-1]:.2f} s)')
+                          f'({times[-1]:.2f} s)')
     ref = _min_jerk_acc(np.asarray(start, float)[P], base)
 
     def acc(t):
@@ -122,7 +122,7 @@ def shaped(start: np.ndarray, duration: float, shaper: tuple[np.ndarray, np.ndar
     accelerations = _step_averages(acc, duration, tau)
     if np.max(np.abs(accelerations)) > ACCEL_LIMIT + 1e-9:
         raise ConfigError(f'{name}: peak acceleration {np.max(np.abs(accelerations)):.2f} '
-                         f'm/s^2 exceeds {ACCEL_LIMIT} m/s^2')
+                          f'm/s^2 exceeds {ACCEL_LIMIT} m/s^2')
     return OpenLoop(accelerations, name)
 
 

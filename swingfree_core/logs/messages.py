@@ -11,13 +11,18 @@ import math
 
 import numpy as np
 
-__all__ = ['stamp_seconds', 'seconds_to_sec_nanosec', 'pose_fields', 'setpoint_fields',
-           'path_arrays']
+__all__ = ['stamp_seconds', 'stamp_nanoseconds', 'seconds_to_sec_nanosec', 'pose_fields',
+           'setpoint_fields', 'path_arrays']
 
 
 def stamp_seconds(stamp) -> float:
     """Seconds of a builtin_interfaces Time or Duration (``sec`` + ``nanosec``)."""
     return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def stamp_nanoseconds(stamp) -> int:
+    """Integer nanoseconds of a builtin_interfaces Time (exact, for use as an identifier)."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def seconds_to_sec_nanosec(t: float) -> tuple[int, int]:
