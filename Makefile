@@ -1,6 +1,7 @@
 # `make demo` and `make test` each bootstrap .venv from requirements.txt when it is missing.
 PYTHON ?= python3
-VENV ?= .venv
+# Another interpreter gets its own environment: `make test PYTHON=python3.12` uses .venv-python3.12.
+VENV ?= $(if $(filter python3,$(PYTHON)),.venv,.venv-$(notdir $(PYTHON)))
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
@@ -29,4 +30,4 @@ bench: $(STAMP)
 	$(PY) bench/run_all.py
 
 clean:
-	rm -rf $(VENV) build install log .pytest_cache
+	rm -rf .venv .venv-python* build install log .pytest_cache

@@ -14,7 +14,13 @@ swingfree_planner:
     mocap_timeout: 0.1        # s
     mocap_future_tolerance: 0.05  # s, a pose stamped further ahead of the node clock is refused
     mocap_resync_after: 0.5   # s, every pose refused (or this late) this long: re-anchor the clock
+    mocap_margin: 2.0         # m, poses further outside the geofence are refused
     velocity_window: 0.05     # s
     log_dir: ''               # one MCAP per flight here; '' = no logging
     log_after_arrival: 3.0    # s, a flight's log goes on this long after arrival
     replan_lead: 0.1          # s, a new plan takes over this long after its request
+    execution: closed_loop    # or open_loop: the plan flown as computed (the paper's)
+    swing_limit: 30.0         # deg, closed loop: a larger measured swing aborts to a hold
+    mocap_noise_std: 0.001    # m, the swing filter's noise floor (it learns the real one)
+    cable_tolerance: 0.4      # refuse to plan (abort in flight) when mocap puts the load this fraction off cable_length
+    max_setpoint_speed: 4.0   # m/s, faster plans are refused; no setpoint moves more per tick / rate_hz

@@ -9,6 +9,8 @@ swingfree_sim_vehicle:
     noise_std: 0.0                        # m
     latency: 0.0                          # s
     dropout: 0.0
+    wind: [0.0, 0.0, 0.0]                 # m/s^2, steady force on the load per unit mass
+    gust: 0.0                             # m/s^2, amplitude of random gusts
     seed: 0
     kp: 12.0                              # 1/s^2
     kd: 7.0                               # 1/s

@@ -30,7 +30,7 @@ from .resources import params_dir
 __all__ = ['main']
 
 
-def _number(lo: float, hi: float, kind=float):
+def number_arg(lo: float, hi: float, kind=float):
     """An argparse type: a finite number from ``lo`` to ``hi``; anything else is one line
     naming the argument and its range (argparse adds the name), exit status 2."""
     def parse(text: str):
@@ -45,10 +45,10 @@ def _number(lo: float, hi: float, kind=float):
     return parse
 
 
-POSITION = _number(-1e4, 1e4)       # [m]
-SPEED = _number(-100.0, 100.0)      # [m/s]
-ANGLE_DEG = _number(-80.0, 80.0)    # [deg]
-COUNT = _number(1, 100_000, int)
+POSITION = number_arg(-1e4, 1e4)       # [m]
+SPEED = number_arg(-100.0, 100.0)      # [m/s]
+ANGLE_DEG = number_arg(-80.0, 80.0)    # [deg]
+COUNT = number_arg(1, 100_000, int)
 
 
 def _trial(text: str) -> int | str:
@@ -67,7 +67,7 @@ def _add_train(sub) -> None:
     p.add_argument('--trials', type=COUNT, help='number of trials (default: the config)')
     p.add_argument('--iterations', type=COUNT,
                    help='iterations per trial (default: the config)')
-    p.add_argument('--workers', type=_number(1, 256, int), default=None,
+    p.add_argument('--workers', type=number_arg(1, 256, int), default=None,
                    help='parallel processes (default: cores)')
     p.add_argument('--seed', type=int, default=0, help='trial k uses seed + k')
     p.add_argument('--out', required=True, type=Path, help='psi file to write (YAML)')
@@ -90,11 +90,11 @@ def _add_plan(sub) -> None:
                    metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
     p.add_argument('--simulator', choices=SIMULATOR_NAMES, default='paper')
     p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
-    p.add_argument('--action-step', type=_number(0.005, 3.0), default=ACTION_STEP_M_S2,
+    p.add_argument('--action-step', type=number_arg(0.005, 3.0), default=ACTION_STEP_M_S2,
                    help='action grid step [m/s^2]')
-    p.add_argument('--max-duration', type=_number(0.02, 600.0), default=MAX_DURATION_S,
+    p.add_argument('--max-duration', type=number_arg(0.02, 600.0), default=MAX_DURATION_S,
                    help='[s]')
-    p.add_argument('--cable-length', type=_number(0.05, 10.0), default=CABLE_LENGTH_M,
+    p.add_argument('--cable-length', type=number_arg(0.05, 10.0), default=CABLE_LENGTH_M,
                    help='[m]')
     p.add_argument('--brute-force', action='store_true',
                    help='enumerate every action (slow reference)')
@@ -258,21 +258,34 @@ def _cmd_compare(args) -> int:
     from .evaluation.compare import compare_flight
     from .evaluation.plots import plot_flight_comparison
     from .logs.reader import read_flight_log
-    results = []
+    results, bad = [], []
     for flight in _flight_sources(args.flights):
-        comparison = compare_flight(read_flight_log(flight, setpoints=False))
+        try:
+            comparison = compare_flight(read_flight_log(flight, setpoints=False))
+        except SwingfreeError as exc:  # one bad file must not hide the good flights
+            bad.append({'source': str(flight), 'error': str(exc)})
+            continue
         if args.out:
             args.out.mkdir(parents=True, exist_ok=True)
             png = args.out / f'{flight.stem or flight.name}_compare.png'
             plot_flight_comparison(png, comparison, f'{flight.name}: flown vs predicted')
             comparison.summary['plot'] = str(png)
         results.append(comparison.summary)
+    if not results and len(bad) == 1:  # one flight asked for, and it is bad: an error
+        raise ConfigError(bad[0]['error'])
+    status = (2 if not results else 1) if bad else 0
     if args.json:
-        print(json.dumps(results if len(results) > 1 else results[0]))
-        return 0
-    print('swing [deg]: max during the flight / largest in the 3 s after it; arrival [s]')
+        everything = results + bad
+        print(json.dumps(everything if len(everything) > 1 else everything[0]))
+        return status
+    for entry in bad:
+        print(f"skipped {entry['error']}", file=sys.stderr)
+    if not results:
+        return status
+    print('swing [deg]: max during the flight / largest in the 3 s after it; arrival [s]; '
+          "est err: rms of the node's swing estimate against the mocap")
     print(f"{'flight':<38} {'flown':>17} {'predicted':>17} {'cubic':>11} {'DP':>11} "
-          f"{'rms err':>7} {'corr':>5}")
+          f"{'rms err':>7} {'corr':>5} {'est err':>7}")
     notes = []
     for s in results:
         f, p = s['flown'], s['predicted']
@@ -283,13 +296,14 @@ def _cmd_compare(args) -> int:
               f"@{_num(p['arrival_time_s'], 5)} "
               f"{_num(s['cubic']['max_swing_deg'], 5)}/{_num(s['cubic']['residual_swing_deg'], 5)}"
               f" {_num(s['dp']['max_swing_deg'], 5)}/{_num(s['dp']['residual_swing_deg'], 5)} "
-              f"{_num(s['swing_rms_error_deg'], 7)} {_num(s['swing_correlation'], 5)}")
+              f"{_num(s['swing_rms_error_deg'], 7)} {_num(s['swing_correlation'], 5)} "
+              f"{_num(s.get('estimate_rms_error_deg'), 7)}")
         notes += [f"{Path(s['source']).name}: {n}" for n in s['notes']]
     for note in notes:
         print(f'note: {note}')
     if args.out:
         print(f'plots: {args.out}/*_compare.png')
-    return 0
+    return status
 
 
 def _num(value, width: int) -> str:
@@ -305,8 +319,12 @@ def _cmd_recover(args) -> int:
         print(json.dumps(result))
     else:
         state = 'was truncated' if result['truncated'] else 'was complete'
-        print(f"{args.file} {state}: wrote {result['messages']} messages on "
-              f"{result['channels']} channels to {args.out}")
+        if result['messages'] == 0:
+            print(f'{args.file} {state}: nothing recorded (no message reached the disk); '
+                  f'wrote its header and metadata to {args.out}')
+        else:
+            print(f"{args.file} {state}: wrote {result['messages']} messages on "
+                  f"{result['channels']} channels to {args.out}")
     return 0
 
 

@@ -28,6 +28,7 @@ class Param:
     kind: str = 'float'
     minimum: float = -math.inf
     maximum: float = math.inf
+    choices: tuple[str, ...] = ()  # the allowed values of a 'str' parameter, if limited
 
     def range_text(self) -> str:
         lo = '' if self.minimum == -math.inf else f'{self.minimum:g}'
@@ -50,6 +51,9 @@ class Param:
         if self.kind == 'str':
             if not isinstance(value, str):
                 raise ConfigError(f'parameter {name!r} must be a string, got {value!r}')
+            if self.choices and value not in self.choices:
+                allowed = ', '.join(repr(c) for c in self.choices)
+                raise ConfigError(f'parameter {name!r} must be one of {allowed}, got {value!r}')
             return value
         if self.kind in ('vec3', 'vec2'):
             n = int(self.kind[-1])

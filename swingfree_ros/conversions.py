@@ -6,10 +6,13 @@ so a setpoint or a stamp is decoded the same way live and in replay.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import PoseStamped, Transform, Twist
 from nav_msgs.msg import Path
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from swingfree_core.logs.messages import (
@@ -72,4 +75,18 @@ def make_setpoint(frame_id: str, now: float, position, velocity, acceleration,
     point.transforms, point.velocities, point.accelerations = [tf], [vel], [acc]
     point.time_from_start = _duration(max(time_from_start, 0.0))
     msg.points = [point]
+    return msg
+
+
+def make_swing_estimate(frame_id: str, now: float, swing) -> JointState:
+    """The swing (phi, theta, phi_dot, theta_dot) [rad, rad/s] as a JointState stamped
+    ``now``: names phi and theta, angles in ``position``, rates in ``velocity``."""
+    msg = JointState()
+    msg.header.stamp = seconds_to_stamp(now)
+    msg.header.frame_id = frame_id
+    msg.name = ['phi', 'theta']
+    msg.position = [float(swing[0]), float(swing[1])]
+    msg.velocity = [float(swing[2]), float(swing[3])]
+    # Unknown, so NaN: an empty last array is valid CDR, but rosbags refuses it.
+    msg.effort = [math.nan, math.nan]
     return msg

@@ -3,8 +3,11 @@
 1. ``swingfree plan`` from (-2, -2, 1) with the shipped psi: summary and plot.
 2. ``sim_vehicle`` and ``planner_node`` as separate processes (what ``ros2 run`` starts),
    the planner logging every flight to MCAP.
-3. ``mission`` flies params/mission_9.yaml and prints a line per waypoint.
-4. ``swingfree compare`` replays the mission's flight logs: flown against predicted swing.
+3. ``mission`` flies params/mission_9.yaml in closed loop, the load knocked once on the way
+   to waypoint 4, and prints a line per waypoint: the residual swing is the largest from 3 s
+   to 6 s after arrival.
+4. ``swingfree compare`` replays the mission's flight logs: flown against predicted swing,
+   and the node's swing estimate against the mocap.
 
 Everything lands in ``out/demo/``. ROS_DOMAIN_ID is taken from the environment, or picked
 from the process id so the demo does not talk to other ROS 2 systems on the network.
@@ -52,8 +55,9 @@ def main() -> int:
                                        stdout=log, stderr=subprocess.STDOUT), log))
         print(f'started {exe} (pid {nodes[-1][0].pid}), log {out / (exe + ".log")}')
     try:
-        print('\n== 3. the nine-waypoint mission ==')
-        status = _run([BIN / 'mission', '--waypoints', params / 'mission_9.yaml'], env=env)
+        print('\n== 3. the nine-waypoint mission, closed loop, one knock ==')
+        status = _run([BIN / 'mission', '--waypoints', params / 'mission_9.yaml', '--hold',
+                       '6', '--settle', '3', '--knock', '4'], env=env)
     finally:
         for proc, _ in nodes:
             proc.send_signal(signal.SIGINT)
@@ -64,7 +68,7 @@ def main() -> int:
                 proc.kill()
             log.close()
 
-    print('\n== 4. replay: flown swing against the plan, cubic and DP ==')
+    print('\n== 4. replay: flown swing against the plan, cubic and DP; the estimate ==')
     logs = sorted(flights.glob('*.mcap'))
     if not logs:
         print('no flight logs were written', file=sys.stderr)

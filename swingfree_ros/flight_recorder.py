@@ -213,6 +213,10 @@ class FlightRecorder:
                     current = _FlightFile(path, dict(self.metadata, plan_id=item[1],
                                                      plan_start=item[2]))
                     self.files_written.append(path)
+                    # Header and metadata reach the disk at once, and the plan's messages
+                    # 0.1 s later, so a kill -9 early in a flight still leaves a readable file.
+                    current.stream.flush()
+                    last_flush = time.monotonic() - self.flush_period + min(0.1, self.flush_period)
                     if self.error:
                         self.error = ''
                         if self.logger is not None:

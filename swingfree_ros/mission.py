@@ -19,12 +19,13 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Vector3
 from nav_msgs.srv import GetPlan
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
+from swingfree_core.cli import number_arg
 from swingfree_core.dynamics.state import angles_swing_deg, swing_angles_from_positions
 from swingfree_core.errors import SwingfreeError
 from swingfree_core.logs.messages import stamp_nanoseconds
@@ -58,6 +59,7 @@ class MissionClient(Node):
     def __init__(self) -> None:
         super().__init__('swingfree_mission')
         self.client = self.create_client(GetPlan, 'plan_to_waypoint')
+        self.knock_pub = self.create_publisher(Vector3, 'disturbance/knock', 10)
         self.statuses: list[dict] = []
         self.vehicle = None
         self.load = None
@@ -84,9 +86,12 @@ class MissionClient(Node):
             return float('nan')
         return float(angles_swing_deg(swing_angles_from_positions(self.vehicle, self.load)))
 
-    def fly_to(self, frame_id: str, waypoint: np.ndarray, hold: float,
-               timeout: float = 30.0) -> dict:
-        """Fly to one waypoint; returns its result line as a dict."""
+    def fly_to(self, frame_id: str, waypoint: np.ndarray, hold: float, settle: float = 0.0,
+               knock=None, timeout: float = 30.0) -> dict:
+        """Fly to one waypoint; returns its result line as a dict. The residual swing is
+        the largest from ``settle`` to ``hold`` seconds after arrival. ``knock``: a velocity
+        [m/s] to push the load with, 2 s into the flight (``disturbance/knock``, which only
+        the simulated vehicle obeys)."""
         request = GetPlan.Request()
         request.goal.header.frame_id = frame_id
         request.goal.pose.position.x, request.goal.pose.position.y, \
@@ -115,12 +120,18 @@ class MissionClient(Node):
             return any(s['state'] == 'arrived' and s.get('plan_id', 0) > known
                        for s in self.statuses)
 
+        if knock is not None:
+            self.spin_until(arrived, 2.0)
+            self.knock_pub.publish(Vector3(x=float(knock[0]), y=float(knock[1]),
+                                           z=float(knock[2])))
+
         if not self.spin_until(arrived, timeout):
             return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': 'no arrival'}
         flight_time = time.monotonic() - t_call
         distance = float(np.linalg.norm(self.vehicle - waypoint))
         swings = []
-        self.spin_until(lambda: swings.append(self.swing_deg()) and False, hold)
+        self.spin_until(lambda: False, settle)
+        self.spin_until(lambda: swings.append(self.swing_deg()) and False, hold - settle)
         return {'waypoint': waypoint.tolist(), 'ok': True,
                 'planned_duration_s': round(stamp_seconds(path.poses[-1].header.stamp)
                                             - stamp_seconds(path.poses[0].header.stamp), 2),
@@ -131,10 +142,18 @@ class MissionClient(Node):
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='mission', description=__doc__.splitlines()[0])
     parser.add_argument('--waypoints', required=True, type=Path, help='mission file (YAML)')
-    parser.add_argument('--hold', type=float, default=3.0,
+    parser.add_argument('--hold', type=number_arg(0.0, 600.0), default=3.0,
                         help='seconds to watch the swing after each arrival')
+    parser.add_argument('--settle', type=number_arg(0.0, 600.0), default=0.0,
+                        help='the residual swing is measured from this long after arrival')
+    parser.add_argument('--knock', type=number_arg(1, 10_000, int), default=None, metavar='N',
+                        help='simulation only: push the load 0.43 m/s sideways 2 s into the '
+                             'flight to waypoint N (1 = the first)')
     parser.add_argument('--json', action='store_true', help='print the results as JSON')
     args, ros_args = parser.parse_known_args(argv)
+    if args.settle >= args.hold > 0.0:
+        parser.error(f'argument --settle: {args.settle:g} must be less than --hold '
+                     f'{args.hold:g}')
     try:
         frame_id, waypoints = load_waypoints(args.waypoints)
     except SwingfreeError as exc:
@@ -154,7 +173,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{'#':>2} {'waypoint [m]':>20} {'planned [s]':>11} {'flown [s]':>9} "
                   f"{'distance [m]':>12} {'residual swing [deg]':>20}")
         for k, waypoint in enumerate(waypoints, 1):
-            result = node.fly_to(frame_id, waypoint, args.hold)
+            knock = (0.0, 0.43, 0.0) if args.knock == k else None
+            if knock is not None and not args.json:
+                print(f'   (the load is knocked 2 s into flight {k}: 0.43 m/s across the '
+                      'cable, 40 deg/s)', flush=True)
+            result = node.fly_to(frame_id, waypoint, args.hold, args.settle, knock)
             results.append(result)
             if args.json:
                 continue

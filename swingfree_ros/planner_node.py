@@ -19,6 +19,7 @@ from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -31,8 +32,10 @@ from swingfree_core.errors import ConfigError, SwingfreeError
 from swingfree_core.flight.events import FlightState, StatusEvent
 from swingfree_core.flight.geofence import Geofence, PlanningError, check_finite
 from swingfree_core.flight.node_parameters import PLANNER_PARAMETERS
-from swingfree_core.flight.plan import Setpoint, plan_flight, predict
+from swingfree_core.flight.plan import Setpoint, check_cable, plan_flight, predict
+from swingfree_core.flight.step_limit import StepLimit
 from swingfree_core.flight.supervisor import FlightSupervisor
+from swingfree_core.flight.swing_feedback import SwingFeedback
 from swingfree_core.logs.cdr import decode_pose_stamped
 from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_core.planning.actions import ActionGrid
@@ -40,7 +43,7 @@ from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
 
-from .conversions import make_path, make_setpoint, pose_position
+from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
 from .flight_recorder import FlightRecorder
 from .params import declare_parameters, default_psi_file
 from .pose_intake import PoseIntake
@@ -71,7 +74,9 @@ class PlannerNode(Node):
         self.mocap_timeout = float(p['mocap_timeout'])
         self.log_after_arrival = float(p['log_after_arrival'])
         self.replan_lead = float(p['replan_lead'])
+        self.step_limit = StepLimit(float(p['max_setpoint_speed']), 1.0 / self.rate_hz)
         self.load = LoadParams(cable_length=float(p['cable_length']))
+        self.cable_tolerance = float(p['cable_tolerance'])
         try:
             self.geofence = Geofence(tuple(p['geofence_min']), tuple(p['geofence_max']))
         except ConfigError as exc:
@@ -90,9 +95,17 @@ class PlannerNode(Node):
             window=p['velocity_window'],
             clock=MocapClock(future_tolerance=p['mocap_future_tolerance'],
                              resync_after=p['mocap_resync_after']))
-        self.supervisor = FlightSupervisor()
+        self.execution = p['execution']
+        self.supervisor = FlightSupervisor(self.execution)
+        # The swing filter takes every pose the estimator accepts, on the node's clock.
+        self.feedback = SwingFeedback(self.planner, self.geofence,
+                                      self.execution == 'closed_loop', p['swing_limit'],
+                                      self.cable_tolerance, p['mocap_noise_std'],
+                                      self.step_limit.max_speed)
         self.lock = threading.Lock()
         self.rejected_frames = 0
+        self.rejected_bounds = 0
+        self.mocap_margin = float(p['mocap_margin'])
         self.poses_received = 0
         self._last_setpoint: Setpoint | None = None
         self._seen_errors: set[tuple[str, str, str]] = set()
@@ -113,6 +126,7 @@ class PlannerNode(Node):
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
         self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
+        self.estimate_pub = self.create_publisher(JointState, 'swing/estimate', 10)
         self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
         # Logs carry the resolved names, as `ros2 bag record` writes them ('/quad1/setpoint').
         self.topics = {'vehicle/pose': self.intake.topic_names['vehicle'],
@@ -120,7 +134,8 @@ class PlannerNode(Node):
                        'setpoint': self.setpoint_pub.topic_name,
                        'planned_path': self.path_pub.topic_name,
                        'predicted_load_path': self.load_path_pub.topic_name,
-                       'status': self.status_pub.topic_name}
+                       'status': self.status_pub.topic_name,
+                       'swing/estimate': self.estimate_pub.topic_name}
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines: a plan being computed in the
         # service callback cannot hold it back, and a late tick never shifts the next one.
@@ -152,12 +167,21 @@ class PlannerNode(Node):
             self.get_logger().warn(f"{body} pose in frame '{frame}', expected "
                                    f"'{self.frame_id}': ignored", throttle_duration_sec=2.0)
             return
+        if np.all(np.isfinite(position)) and not self.geofence.contains(position,
+                                                                           self.mocap_margin):
+            self.rejected_bounds += 1
+            self.get_logger().warn(f'{body} pose at {np.round(position, 3).tolist()} is more '
+                                   f'than mocap_margin {self.mocap_margin:g} m outside the '
+                                   'geofence: ignored', throttle_duration_sec=2.0)
+            return
         now = self.now()
         with self.lock:
             verdict = (self.estimator.add_vehicle if body == 'vehicle'
                        else self.estimator.add_load)(stamp, position, now=now)
             if verdict and body == 'vehicle':
                 self.supervisor.set_hold_if_unset(position)
+            if verdict:
+                self.feedback.add_pose(body == 'vehicle', verdict.time, position)
         if verdict.resynced:
             self._report(f'mocap clock re-anchored after {verdict.reason} stamps: offset '
                          f'{self.estimator.clock.offset:+.3f} s (node minus mocap)', now)
@@ -173,7 +197,7 @@ class PlannerNode(Node):
         """Log and publish a status line that changes no state."""
         self.get_logger().warn(reason)
         with self.lock:
-            event = self.supervisor.status(now, reason)
+            event = self.supervisor.status(now, reason, notice=True)
         self._publish_status(event)
 
     def _on_intake_error(self, exc: BaseException) -> None:
@@ -183,9 +207,20 @@ class PlannerNode(Node):
     # Setpoint stream ----------------------------------------------------------------------
     def _on_tick(self) -> None:
         now = self.now()
+        notes: list[str] = []
+        swing = None
         try:
             with self.lock:
-                sp = self.supervisor.setpoint(now)
+                reference = self.supervisor.setpoint(now)
+                result = self.feedback.tick(now, reference, self.estimator.age(now) <=
+                                            self.mocap_timeout, self.estimator.cable_distance(),
+                                            self._last_setpoint)
+                sp, swing, notes = result.setpoint, result.swing, result.notes
+                if result.abort is not None:  # hold where the last setpoint was
+                    self.get_logger().error(f'closed loop: {result.abort}')
+                    last = self._last_setpoint or reference
+                    self.supervisor.abort(now, result.abort, last.position)
+                    sp = self.supervisor.setpoint(now)
                 events = self.supervisor.pop_events()
         except Exception as exc:  # noqa: BLE001 - the stream must go on whatever happens
             self._log_unexpected('the setpoint stream', exc)
@@ -193,13 +228,27 @@ class PlannerNode(Node):
             if sp is not None:  # hold where the last good setpoint was, at rest
                 sp = Setpoint(sp.position, np.zeros(3), np.zeros(3), sp.time_from_start)
         if sp is not None:
+            sp, limited = self.step_limit.apply(sp, self._last_setpoint)
+            if limited:
+                self.get_logger().error(
+                    f'setpoint step limited to {self.step_limit.max_step:.3f} m '
+                    f'(max_setpoint_speed); {self.step_limit.limited} ticks so far',
+                    throttle_duration_sec=2.0)
             self._last_setpoint = sp
             msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
                                 sp.time_from_start)
             self.setpoint_pub.publish(msg)
             self.recorder.write(self.topics['setpoint'], msg, now)
+            with self.lock:
+                self.feedback.commanded(now, sp.acceleration)
+        if swing is not None:  # the filter's swing, about the wind's equilibrium
+            estimate = make_swing_estimate(self.frame_id, now, swing)
+            self.estimate_pub.publish(estimate)
+            self.recorder.write(self.topics['swing/estimate'], estimate, now)
         for event in events:
             self._publish_status(event)
+        for note in notes:
+            self._report(note, now)
 
     def _log_unexpected(self, where: str, exc: BaseException) -> None:
         """Log an error that is a bug, with its traceback the first time it is seen."""
@@ -221,8 +270,11 @@ class PlannerNode(Node):
                 'logging': self.recorder.error or ('on' if self.recorder.enabled else 'off'),
                 'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
                 'mocap_wakes': self.intake.wakes, 'mocap_clock': self.estimator.clock.stats(),
-                'poses_refused_frame': self.rejected_frames,
-                'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed}})
+                'poses_refused_frame': self.rejected_frames, 'poses_refused_bounds':
+                self.rejected_bounds,
+                'swing_filter': self.feedback.stats(),
+                'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed,
+                           'steps_limited': self.step_limit.limited}})
         self._publish_status(status)
 
     def _publish_status(self, status: StatusEvent) -> None:
@@ -243,7 +295,7 @@ class PlannerNode(Node):
         # that a refusal on `status` can be paired with it.
         request_id = stamp_nanoseconds(request.goal.header.stamp) or None
         try:
-            plan, fly, t0 = self._plan(request, now)
+            plan, fly, t0, arrival_rule = self._plan(request, now)
         except Exception as exc:  # noqa: BLE001 - no request may stop the node or its stream
             if isinstance(exc, SwingfreeError):
                 reason = str(exc)
@@ -271,6 +323,7 @@ class PlannerNode(Node):
                                        f'{1e3 * (installed - t0):.0f} ms late')
             with self.lock:
                 plan_id = self.supervisor.start(plan, t0, installed)
+                self.feedback.start(plan.goal, t0, plan_id, arrival_rule)
                 events = self.supervisor.pop_events()
             self.recorder.start_flight(plan_id, t0)
             self.path_pub.publish(path)
@@ -300,21 +353,32 @@ class PlannerNode(Node):
             start = np.zeros(STATE_DIM)
             start[P] = check_finite('start', pose_position(request.start)[1])
             plan = plan_flight(self.planner, start, goal, self.max_duration, arrival,
-                               self.geofence)
-            return plan, False, now
+                               self.geofence, self.step_limit.max_speed)
+            return plan, False, now, arrival
         # The new plan takes over `replan_lead` from now, from where the vehicle is then
-        # commanded to be; the current plan (or hold) runs until then, so no setpoint jumps.
+        # commanded to be (flying or holding); the current plan (or hold) runs until then, so
+        # no setpoint jumps, and a bogus vehicle pose cannot move the start. Mocap gives the
+        # swing.
         t_start = now + self.replan_lead
         tau = self.planner.model.tau
         with self.lock:
             measured = self.estimator.state(now, self.mocap_timeout)
-            commanded = self.supervisor.peek(t_start) if self.supervisor.flying else None
+            swing = self.feedback.swing(now)
+            if swing is not None:
+                measured[6:10] = swing
+            distance = self.estimator.cable_distance()
+            commanded = self.supervisor.peek(t_start)
             accelerations = self.supervisor.accelerations(now, t_start, tau)
+            flying = self.feedback.predicted_start(now, t_start, measured[6:10])
+        check_cable(distance, self.load.cable_length, self.cable_tolerance)
         start = predict(self.planner.model, measured, accelerations)
-        if commanded is not None:
+        if flying is not None:  # the closed loop flies: its own reference, ahead
+            start = flying
+        elif commanded is not None:
             start[P], start[V] = commanded.position, commanded.velocity
-        plan = plan_flight(self.planner, start, goal, self.max_duration, arrival, self.geofence)
-        return plan, True, t_start
+        plan = plan_flight(self.planner, start, goal, self.max_duration, arrival, self.geofence,
+                           self.step_limit.max_speed)
+        return plan, True, t_start, arrival
 
     def destroy_node(self) -> None:
         self.intake.stop()

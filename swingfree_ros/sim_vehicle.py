@@ -2,8 +2,9 @@
 
 Stands in for the hardware: tracks ``setpoint`` like an autopilot in offboard mode, and
 publishes ``vehicle/pose`` and ``load/pose`` (geometry_msgs/PoseStamped, sensor-data QoS) with
-optional noise, latency and dropouts. The physics is ``swingfree_core.dynamics.vehicle``, the
-mocap ``swingfree_core.dynamics.mocap``.
+optional noise, latency and dropouts. Disturbances at run time: ``disturbance/knock`` pushes
+the load, ``disturbance/wind`` sets a steady force on it (both geometry_msgs/Vector3). The
+physics is ``swingfree_core.dynamics.vehicle``, the mocap ``swingfree_core.dynamics.mocap``.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import sys
 import threading
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -48,6 +49,13 @@ class SimVehicleNode(Node):
                                                  qos_profile_sensor_data)
         self.load_pub = self.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
+        self.create_subscription(Vector3, 'disturbance/knock', self._on_knock, 10)
+        self.create_subscription(Vector3, 'disturbance/wind', self._on_wind, 10)
+        self.wind = np.asarray(p['wind'], float)
+        self.gust_amplitude = float(p['gust'])
+        self.gust = np.zeros(3)
+        self.rng = np.random.default_rng(p['seed'] + 1)
+        self.vehicle.load_force = self.wind.copy()
         self.lock = threading.Lock()  # setpoints arrive on the executor, ticks on the loop
         self.published = 0  # pose pairs
         self.started = self.last_time = self.now()
@@ -71,10 +79,39 @@ class SimVehicleNode(Node):
             with self.lock:
                 self.vehicle.command(position, velocity, acceleration)
 
+    def _disturbance(self, msg: Vector3, what: str, limit: float) -> np.ndarray | None:
+        value = np.array([msg.x, msg.y, msg.z], float)
+        if not np.all(np.isfinite(value)) or np.max(np.abs(value)) > limit:
+            self.get_logger().warn(f'{what} {value.tolist()} ignored: each component must be '
+                                   f'finite and within +-{limit:g}')
+            return None
+        return value
+
+    def _on_knock(self, msg: Vector3) -> None:
+        """Push the load: add this velocity [m/s, frame_id] to it, across the cable."""
+        dv = self._disturbance(msg, 'knock', 10.0)
+        if dv is not None:
+            with self.lock:
+                self.vehicle.push(dv)
+            self.get_logger().info(f'knock: load pushed by {dv.round(3).tolist()} m/s')
+
+    def _on_wind(self, msg: Vector3) -> None:
+        """Steady force on the load per unit mass [m/s^2, frame_id] from now on."""
+        wind = self._disturbance(msg, 'wind', 20.0)
+        if wind is not None:
+            with self.lock:
+                self.wind = wind
+            self.get_logger().info(f'wind: {wind.round(3).tolist()} m/s^2 on the load')
+
     def _on_tick(self) -> None:
         now = self.now()
         with self.lock:
-            self.vehicle.advance(now - self.last_time)
+            dt = now - self.last_time
+            if self.gust_amplitude > 0.0:  # filtered noise, correlation time about 0.3 s
+                self.gust += min(dt / 0.3, 1.0) * (-self.gust + self.gust_amplitude * 2.5
+                                                   * self.rng.normal(0.0, 1.0, 3))
+            self.vehicle.load_force = self.wind + self.gust * np.array([1.0, 1.0, 0.0])
+            self.vehicle.advance(dt)
             self.last_time = now
             self.mocap.capture(now, self.vehicle.vehicle_position, self.vehicle.load_position)
         for stamp, vehicle, load in self.mocap.deliver(now):

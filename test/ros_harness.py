@@ -72,11 +72,15 @@ class Probe(Node):
         self.statuses: list[dict] = []
         self.paths: list[PathMsg] = []
         self.vehicle: list[tuple] = []
+        self.load: list[tuple] = []
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 100)
         self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
         self.create_subscription(PathMsg, 'planned_path', self.paths.append, LATCHED)
         if poses:
             self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
+                                     qos_profile_sensor_data)
+            self.create_subscription(PoseStamped, 'load/pose',
+                                     lambda m: self.load.append(pose_position(m)[:2]),
                                      qos_profile_sensor_data)
         self.client = self.create_client(GetPlan, 'plan_to_waypoint')
 
@@ -112,8 +116,9 @@ class Probe(Node):
         return future.result().plan
 
     def events(self, state: str) -> list[dict]:
-        """Status changes (not heartbeats) with the given state."""
-        return [s for s in self.statuses if s['state'] == state and not s.get('heartbeat')]
+        """Status changes (not heartbeats or notices) with the given state."""
+        return [s for s in self.statuses if s['state'] == state and not s.get('heartbeat')
+                and not s.get('notice')]
 
     def last_status(self, **match) -> dict | None:
         for status in reversed(self.statuses):

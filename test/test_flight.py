@@ -11,7 +11,8 @@ import pytest
 from swingfree_core.dynamics.estimation import MocapStateEstimator, StateUnavailable
 from swingfree_core.dynamics.state import load_offset, make_state
 from swingfree_core.flight.geofence import Geofence, PlanningError
-from swingfree_core.flight.plan import plan_flight
+from swingfree_core.flight.plan import Setpoint, plan_flight
+from swingfree_core.flight.step_limit import StepLimit
 from swingfree_core.flight.supervisor import FlightSupervisor
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner
@@ -63,6 +64,55 @@ def test_a_path_leaving_the_geofence_is_refused():
     fast = make_state((-1.0, -1.0, 1.0), velocity=(0.0, 0.0, 1.5))
     with pytest.raises(PlanningError, match='leaves the geofence'):
         plan_flight(PLANNER, fast, GOAL, 15.0, ArrivalRule(), tight)
+
+
+def test_a_plan_faster_than_the_speed_limit_is_refused():
+    fastest = float(np.max(np.linalg.norm(make_plan().states[:, 3:6], axis=1)))
+    with pytest.raises(PlanningError, match=r'reaches \d+\.\d+ m/s .* faster than '
+                                            r'max_setpoint_speed 0\.8 m/s'):
+        plan_flight(PLANNER, START, GOAL, 15.0, ArrivalRule(), FENCE, max_speed=0.8)
+    assert plan_flight(PLANNER, START, GOAL, 15.0, ArrivalRule(), FENCE,
+                       max_speed=fastest + 1e-6).reached
+
+
+def _setpoint(position):
+    return Setpoint(np.asarray(position, float), np.zeros(3), np.ones(3), 1.0)
+
+
+@pytest.mark.parametrize('jump', [(0.5, 0.0, 0.0), (-3.0, 4.0, 0.0), (0.0, 0.0, -1e9),
+                                  (np.nan, 0.0, 0.0), (np.inf, -np.inf, 0.0)])
+def test_the_step_limit_bounds_every_jump_and_never_passes_a_nan(jump):
+    limit = StepLimit(max_speed=2.0, period=0.02)  # 4 cm per tick
+    previous = _setpoint((1.0, 1.0, 1.0))
+    wanted = _setpoint(previous.position + np.array(jump))
+    out, limited = limit.apply(wanted, previous)
+    assert limited and limit.limited == 1
+    assert np.all(np.isfinite(out.position)) and np.all(np.isfinite(out.velocity))
+    step = np.linalg.norm(out.position - previous.position)
+    assert step <= 0.04 + 1e-12 and np.all(out.acceleration == 0.0)
+    if np.all(np.isfinite(jump)):  # towards the wanted point, at the limit speed
+        direction = np.array(jump) / np.linalg.norm(jump)
+        np.testing.assert_allclose(out.position - previous.position, 0.04 * direction)
+        np.testing.assert_allclose(out.velocity, 2.0 * direction)
+    # Ticks after a jump close the gap at the limit, and then follow exactly.
+    if np.all(np.isfinite(jump)) and np.linalg.norm(jump) < 10:
+        for _ in range(int(np.linalg.norm(jump) / 0.04) + 2):
+            out, _ = limit.apply(wanted, out)
+        np.testing.assert_allclose(out.position, wanted.position)
+
+
+def test_the_step_limit_leaves_a_plan_untouched():
+    plan = make_plan()
+    limit = StepLimit(max_speed=float(np.max(np.linalg.norm(plan.states[:, 3:6], axis=1)))
+                      * 1.01, period=plan.tau)
+    previous = None
+    for k in range(len(plan.states) + 25):
+        wanted = plan.sample(k * plan.tau)
+        out, limited = limit.apply(wanted, previous)
+        assert not limited and out is wanted
+        previous = out
+    with pytest.raises(Exception, match='max_speed > 0'):
+        StepLimit(0.0, 0.02)
 
 
 def test_supervisor_holds_flies_preempts_and_arrives():

@@ -22,7 +22,7 @@ from swingfree_core.logs.reader import read_flight_log
 from swingfree_core.logs.records import LogError
 
 TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
-          'status'}
+          'status', 'swing/estimate'}
 
 
 def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wait_log=True):
@@ -200,6 +200,72 @@ def test_kill_9_mid_flight_loses_at_most_about_a_second(ros, tmp_path):
     again = subprocess.run([str(BIN / 'swingfree'), 'recover', str(crashed), '--out',
                             str(fixed)], capture_output=True, text=True, timeout=60)
     assert again.returncode == 2 and 'exists' in again.stderr  # never overwrites
+
+
+def test_compare_of_a_directory_reports_good_flights_and_one_line_per_bad_file(clean_flight,
+                                                                             tmp_path):
+    _, files, _ = clean_flight
+    folder = tmp_path / 'flights'
+    folder.mkdir()
+    good = folder / files[0].name
+    good.write_bytes(files[0].read_bytes())
+    (folder / 'a_empty.mcap').write_bytes(b'')
+    (folder / 'b_text.mcap').write_text('notes, not a log')
+    (folder / 'c_cut.mcap').write_bytes(files[0].read_bytes()[:600])  # header and metadata
+    proc = subprocess.run([str(BIN / 'swingfree'), 'compare', str(folder)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 1  # some files were bad: a script can tell
+    assert good.name in proc.stdout and 'Traceback' not in proc.stderr
+    skipped = proc.stderr.strip().splitlines()
+    assert len(skipped) == 3 and all(line.startswith('skipped ') for line in skipped)
+    assert 'a_empty.mcap: empty file, nothing recorded' in skipped[0]
+    assert 'b_text.mcap: not an MCAP file' in skipped[1]
+    assert 'c_cut.mcap' in skipped[2]
+    as_json = subprocess.run([str(BIN / 'swingfree'), 'compare', str(folder), '--json'],
+                             capture_output=True, text=True, timeout=120)
+    entries = json.loads(as_json.stdout)
+    assert sum('error' in e for e in entries) == 3
+    assert [e['flown']['max_swing_deg'] > 1.0 for e in entries if 'error' not in e] == [True]
+
+
+def test_kill_9_in_the_first_second_leaves_a_recoverable_file(ros, tmp_path):
+    """Killed at once, after 0.15 s and after 0.6 s of a flight: ``recover`` makes a readable
+    log of each file, or says clearly that nothing was recorded."""
+    sim = NodeProcess('sim_vehicle', '/early', {}, tmp_path / 'sim.log')
+    outcomes = []
+    try:
+        for n, delay in enumerate((0.0, 0.15, 0.6)):
+            logs = tmp_path / f'logs{n}'
+            planner = NodeProcess('planner_node', '/early', {'log_dir': str(logs)},
+                                  tmp_path / f'planner{n}.log')
+            probe = Probe('/early')
+            try:
+                assert probe.spin_until(lambda p=probe: len(p.setpoints) > 5, 20.0)
+                assert len(probe.request((0.5, 0.5, 1.0)).poses) > 0
+                probe.spin_for(delay)
+                planner.proc.send_signal(signal.SIGKILL)
+                planner.proc.wait(10)
+            finally:
+                probe.destroy_node()
+            (crashed,) = logs.glob('*.mcap')
+            fixed = tmp_path / f'fixed{n}.mcap'
+            proc = subprocess.run([str(BIN / 'swingfree'), 'recover', str(crashed), '--out',
+                                   str(fixed)], capture_output=True, text=True, timeout=60)
+            assert 'Traceback' not in proc.stderr
+            if proc.returncode == 0 and 'nothing recorded' not in proc.stdout:
+                with AnyReader([fixed]) as reader:
+                    topics = {c.topic for c in reader.connections}
+                assert '/early/planned_path' in topics  # the plan reached the disk
+                outcomes.append('readable')
+            else:
+                assert 'nothing recorded' in proc.stdout + proc.stderr
+                outcomes.append('nothing')
+            # Back to a hover at the start before the next try.
+            sim.stop()
+            sim = NodeProcess('sim_vehicle', '/early', {}, tmp_path / f'sim{n}.log')
+    finally:
+        sim.stop()
+    assert outcomes[1:] == ['readable', 'readable'], outcomes
 
 
 @pytest.mark.parametrize('log_dir,reason', [('FILE/flights', 'cannot be created: Not a directory'),

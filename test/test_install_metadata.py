@@ -19,7 +19,7 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'pyyaml': 'python3
           'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm'}
 ROS_WHEELS = {'ros-jazzy-rclpy': {'rclpy', 'rcl_interfaces', 'builtin_interfaces'},
               'ros-jazzy-common-interfaces': {'std_msgs', 'geometry_msgs', 'nav_msgs',
-                                              'trajectory_msgs'}}
+                                              'trajectory_msgs', 'sensor_msgs'}}
 
 
 def runtime_requirements() -> dict[str, str]:

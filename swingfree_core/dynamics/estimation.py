@@ -92,6 +92,13 @@ class MocapStateEstimator:
             raise StateUnavailable('no vehicle pose received yet')
         return self.vehicle[-1]
 
+    def cable_distance(self) -> float:
+        """Distance between the latest vehicle and load positions [m] (nan if either is
+        missing): on a taut cable, its length."""
+        if not self.vehicle or not self.load:
+            return math.nan
+        return float(np.linalg.norm(self.vehicle[-1][1] - self.load[-1][1]))
+
     def age(self, now: float) -> float:
         """Seconds since the older of the two bodies' latest samples (inf if none)."""
         if not self.vehicle or not self.load:

@@ -47,6 +47,9 @@ class TrackingVehicle:
         self.state[ETA] = swing
         self.acceleration = np.zeros(3)
         self.setpoint: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        # External force on the load per unit load mass [m/s^2], world frame (wind); the
+        # vehicle is taken to be much heavier, so only the swing feels it.
+        self.load_force = np.zeros(3)
 
     def command(self, position, velocity, acceleration) -> None:
         """Track a new setpoint from now on (world frame)."""
@@ -70,9 +73,36 @@ class TrackingVehicle:
         h = duration / n
         model = PendulumModel(self.load, tau=h, substeps=1)
         alpha = h / (self.gains.lag + h)
+        wind = bool(np.any(self.load_force))
         for _ in range(n):
             self.acceleration += alpha * (self._commanded() - self.acceleration)
-            self.state = model.step(self.state, self.acceleration)
+            if wind:
+                # A force on the load is, to the pendulum, the pivot accelerating the other way.
+                swung = model.step(self.state, self.acceleration - self.load_force)
+                moved = model.step(self.state, self.acceleration)
+                swung[P], swung[V] = moved[P], moved[V]
+                self.state = swung
+            else:
+                self.state = model.step(self.state, self.acceleration)
+
+    def push(self, velocity) -> None:
+        """A knock on the load: ``velocity`` (3,) [m/s] world frame added to the load's,
+        across the cable (the component along the taut cable is taken up by it)."""
+        dv = np.asarray(velocity, float)
+        phi, theta = self.state[6], self.state[7]
+        length = self.load.cable_length
+        # Partial derivatives of the load offset with respect to phi and theta.
+        d_phi = length * np.array([-np.sin(phi) * np.sin(theta), np.cos(phi),
+                                   np.sin(phi) * np.cos(theta)])
+        d_theta = length * np.array([np.cos(phi) * np.cos(theta), 0.0,
+                                     np.cos(phi) * np.sin(theta)])
+        jac = np.stack([d_phi, d_theta], axis=1)
+        rates, *_ = np.linalg.lstsq(jac, dv, rcond=None)
+        self.state[8:10] += rates
+
+    def knock(self, rate) -> None:
+        """Add ``rate`` = (phi_dot, theta_dot) [rad/s] to the load's swing rates at once."""
+        self.state[8:10] += np.asarray(rate, float)
 
     @property
     def vehicle_position(self) -> np.ndarray:

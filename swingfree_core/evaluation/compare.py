@@ -7,7 +7,8 @@ From one flight of a log:
 * **predicted**: load angles from the logged planned path and predicted load path; its
   residual swing is simulated by holding position on the paper model from the plan's end;
 * **cubic** and **DP** baselines of the plan's duration from the plan's start state,
-  simulated on the paper model.
+  simulated on the paper model;
+* **estimate**: the node's own swing filter (``swing/estimate``), if the log has it.
 
 Times are seconds from the plan's start; swing is ``|eta|`` in degrees.
 """
@@ -185,6 +186,17 @@ def compare_flight(log: FlightLog, plan_index: int = -1,
             notes.append('the poses do not overlap the plan: no error or correlation')
             summary['swing_rms_error_deg'] = summary['swing_correlation'] = None
 
+    estimate = log.swing_estimate
+    if len(estimate):  # the node's filter, for the plot against what mocap measured
+        inside = (estimate[:, 0] >= t_start) & (estimate[:, 0] <= t_start + duration + HOLD_S)
+        est = estimate[inside]
+        series['estimate'] = Series(est[:, 0] - t_start, np.full((len(est), 3), np.nan),
+                                    est[:, 1:3])
+        if flown is not None and len(est) > 2:
+            flown_eta = np.stack([np.interp(est[:, 0] - t_start, flown.t, flown.eta[:, k])
+                                  for k in range(2)], axis=-1)
+            summary['estimate_rms_error_deg'] = _round(np.degrees(np.sqrt(np.mean(
+                np.sum((flown_eta - est[:, 1:3]) ** 2, axis=1)))))
     for name, controller in (('cubic', cubic(start, duration, tau)),
                              ('dp', dp_lqr(duration, model))):
         states, _ = execute(controller, model, start)

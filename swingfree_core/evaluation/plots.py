@@ -143,10 +143,12 @@ def plot_mission(path: str | Path, segments, start, title: str,
 
 
 def plot_flight_comparison(path: str | Path, comparison, title: str) -> None:
-    """Vehicle x, y, z and load phi, theta over time: flown, predicted, cubic, DP (Fig. 9)."""
+    """Vehicle x, y, z and load phi, theta over time: flown, predicted, cubic, DP (Fig. 9),
+    and the node's swing estimate where the log has one."""
     plt = _pyplot()
     fig, axes = plt.subplots(5, 1, figsize=(9, 11), sharex=True)
     styles = {'flown': dict(color='k', lw=1.6), 'predicted': dict(color='C0', lw=1.2),
+              'estimate': dict(color='C3', lw=1.0, ls=':'),
               'cubic': dict(color='C1', lw=1.0, ls='--'), 'dp': dict(color='C2', lw=1.0,
                                                                       ls='--')}
     labels = ('x [m]', 'y [m]', 'z [m]', 'phi [deg]', 'theta [deg]')

@@ -1,8 +1,8 @@
 """``swingfree evaluate --experiment NAME``: run an experiment, write its tables and figures.
 
-Experiments: ``table2``, ``baselines``, ``trajectories``, ``waypoints``. Each writes
-``NAME.md`` and ``NAME.json`` (and PNG figures) into the output directory and returns what it
-wrote in the JSON, for ``--json``. Deterministic given the seed.
+Experiments: ``table2``, ``baselines``, ``trajectories``, ``waypoints``, ``disturbances``.
+Each writes ``NAME.md`` and ``NAME.json`` (and PNG figures) into the output directory and
+returns what it wrote in the JSON, for ``--json``. Deterministic given the seed.
 """
 
 from __future__ import annotations
@@ -135,9 +135,23 @@ def _waypoints(args, out: Path, progress) -> dict:
                                         str(out / 'waypoints.json')]}
 
 
+def _disturbances(args, out: Path, progress) -> dict:
+    from .disturbance_report import disturbance_report
+    psi = load_psi(args.psi_3d)['mean']
+    doc = load_yaml(args.mission, 'mission file')
+    return disturbance_report(psi, np.asarray(doc['waypoints'], float),
+                              doc.get('start', [-1.0, -1.0, 1.0]), out, progress=progress)
+
+
+def _disturbance_jobs() -> int:
+    from .disturbance_report import JOBS
+    return JOBS
+
+
 EXPERIMENTS = {'table2': (_table2, len(START_SETS) * len(SIMULATORS)),
                'baselines': (_baselines, len(SIMULATORS)),
-               'trajectories': (_trajectories, 1), 'waypoints': (_waypoints, 1)}
+               'trajectories': (_trajectories, 1), 'waypoints': (_waypoints, 1),
+               'disturbances': (_disturbances, _disturbance_jobs())}
 
 
 def run_experiment(name: str, args, out: Path, progress=None) -> dict:

@@ -40,6 +40,7 @@ class StatusEvent:
         (3,) [m, frame_id], where a plan exists
     refused : the event answers a refused request
     heartbeat : the periodic report (its counters are in ``details``)
+    notice : a report that changes no state (mocap stale or back, clock re-anchored)
     request_id : which request a refusal answers, so clients never pair it with another
     details : further JSON-able fields (heartbeat counters, fault counts)
     """
@@ -53,6 +54,7 @@ class StatusEvent:
     goal: list[float] | None = None
     refused: bool = False
     heartbeat: bool = False
+    notice: bool = False
     request_id: int | None = None
     details: dict = field(default_factory=dict)
 
@@ -68,6 +70,8 @@ class StatusEvent:
             out['refused'] = True
         if self.heartbeat:
             out['heartbeat'] = True
+        if self.notice:
+            out['notice'] = True
         out.update(self.details)
         return out
 

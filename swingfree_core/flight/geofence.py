@@ -28,9 +28,13 @@ class Geofence:
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(hi > lo):
             raise ConfigError(f'geofence needs 3 components each with max > min, got {lo}, {hi}')
 
-    def contains(self, points: np.ndarray) -> np.ndarray:
+    def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether each point (..., 3) is inside the box grown by ``margin`` [m] on every
+        side."""
         p = np.asarray(points, float)
-        return np.all((p >= self.minimum) & (p <= self.maximum), axis=-1)
+        lo = np.asarray(self.minimum) - margin
+        hi = np.asarray(self.maximum) + margin
+        return np.all((p >= lo) & (p <= hi), axis=-1)
 
 
 def check_finite(name: str, values) -> np.ndarray:

@@ -42,6 +42,8 @@ PLANNER_PARAMETERS = {
     'mocap_resync_after': Param(0.5, 'every pose refused or this late for this long: '
                                      're-anchor the mocap clock [s]', minimum=0.05,
                                 maximum=60.0),
+    'mocap_margin': Param(2.0, 'a pose further than this outside the geofence is refused as '
+                               'not plausible [m]', minimum=0.0, maximum=1000.0),
     'velocity_window': Param(0.05, 'history used to estimate velocities and swing rates [s]',
                              minimum=0.005, maximum=1.0),
     'log_dir': Param('', 'directory for one MCAP flight log per plan (created if missing); '
@@ -51,6 +53,20 @@ PLANNER_PARAMETERS = {
     'replan_lead': Param(0.1, 'a new plan takes over this long after its request, from the '
                               'state then commanded; longer than planning takes [s]',
                          minimum=0.02, maximum=5.0),
+    'execution': Param('closed_loop', "closed_loop: every tick chooses the greedy action from "
+                                      "the measured swing, and damps it after arrival; "
+                                      "open_loop: the plan is flown as computed (the paper's)",
+                       'str', choices=('closed_loop', 'open_loop')),
+    'swing_limit': Param(30.0, 'closed loop: a measured swing beyond this aborts to a hold [deg]',
+                         minimum=1.0, maximum=80.0),
+    'mocap_noise_std': Param(0.001, "the swing estimator's mocap position noise per "
+                                    'coordinate [m]', minimum=1e-5, maximum=0.05),
+    'cable_tolerance': Param(0.4, 'refuse to plan when the mocap vehicle-load distance '
+                                   'differs from cable_length by more than this fraction',
+                             minimum=0.01, maximum=1.0),
+    'max_setpoint_speed': Param(4.0, 'plans faster than this are refused, and no setpoint moves '
+                                     'more than this / rate_hz from the last one [m/s]',
+                                minimum=0.05, maximum=50.0),
 }
 
 SIM_VEHICLE_PARAMETERS = {
@@ -66,6 +82,11 @@ SIM_VEHICLE_PARAMETERS = {
     'latency': Param(0.0, 'mocap delivery delay; stamps stay the capture time [s]',
                      minimum=0.0, maximum=10.0),
     'dropout': Param(0.0, 'probability that a mocap sample is lost', minimum=0.0, maximum=1.0),
+    'wind': Param([0.0, 0.0, 0.0], 'steady force on the load per unit mass (x, y, z), frame_id '
+                                   '[m/s^2]; also set at run time on disturbance/wind', 'vec3',
+                  minimum=-20.0, maximum=20.0),
+    'gust': Param(0.0, 'amplitude of random gusts on the load (about 0.5 Hz) [m/s^2]',
+                  minimum=0.0, maximum=20.0),
     'seed': Param(0, 'random seed of noise and dropouts', 'int', minimum=0, maximum=2**63 - 1),
     'kp': Param(TrackingGains.kp, 'position gain of the simulated autopilot [1/s^2]',
                 minimum=0.0, maximum=1e4),

@@ -19,7 +19,7 @@ from ..planning.greedy import GreedyPlanner, rollout
 from ..planning.summary import TrajectorySummary
 from .geofence import Geofence, PlanningError, check_finite
 
-__all__ = ['FlightPlan', 'plan_flight', 'Setpoint', 'predict']
+__all__ = ['FlightPlan', 'plan_flight', 'Setpoint', 'predict', 'check_cable']
 
 
 @dataclass(frozen=True)
@@ -99,13 +99,14 @@ class FlightPlan:
 
 
 def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: float,
-                arrival: ArrivalRule, geofence: Geofence | None = None) -> FlightPlan:
+                arrival: ArrivalRule, geofence: Geofence | None = None,
+                max_speed: float = math.inf) -> FlightPlan:
     """Plan from a world-frame state (10,) to ``goal`` (3,) with the greedy policy.
 
     Raises :class:`PlanningError` for a non-finite input, a goal or start outside the
     geofence, a goal whose hanging load would be outside it, a vehicle or load path that would
-    leave it (the load predicted with the planning model's cable), or a plan that cannot
-    arrive within ``max_duration``.
+    leave it (the load predicted with the planning model's cable), a plan faster than
+    ``max_speed`` [m/s], or a plan that cannot arrive within ``max_duration``.
     """
     start = check_finite('start state', start)
     goal = check_finite('goal', goal)
@@ -136,6 +137,11 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
         left = np.linalg.norm(states[-1, P] - goal)
         raise PlanningError(f'cannot arrive within max_duration {max_duration:g} s '
                             f'({left:.2f} m short)')
+    speeds = np.linalg.norm(states[:, V], axis=1)
+    if speeds.max() > max_speed:
+        k = int(np.argmax(speeds))
+        raise PlanningError(f'the plan reaches {speeds[k]:.2f} m/s at t={k * plan.tau:.2f} s, '
+                            f'faster than max_setpoint_speed {max_speed:g} m/s')
     if geofence is not None:
         for body, points in (('path', states[:, P]), ('load path', plan.load_positions(cable))):
             inside = geofence.contains(points)
@@ -156,3 +162,13 @@ def predict(model: Dynamics, state: np.ndarray, accelerations: np.ndarray) -> np
     for a in np.asarray(accelerations, float).reshape(-1, 3):
         s = model.step(s, a)
     return s
+
+
+def check_cable(distance: float, cable_length: float, tolerance: float) -> None:
+    """Refuse to plan from a measured swing that cannot be real: the mocap vehicle-load
+    distance ``distance`` [m] differs from ``cable_length`` [m] by more than the fraction
+    ``tolerance`` (a slack cable, a swapped or wrong rigid body, a second publisher)."""
+    if not abs(distance - cable_length) <= tolerance * cable_length:  # also catches NaN
+        raise PlanningError(f'mocap puts the load {distance:.3g} m from the vehicle, but '
+                            f'cable_length is {cable_length:g} m (cable_tolerance '
+                            f'{tolerance:g}): slack cable or wrong load pose')

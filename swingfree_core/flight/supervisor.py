@@ -2,7 +2,8 @@
 
 States (:class:`FlightState`): ``idle`` (holding a point), ``flying`` (following a plan),
 ``arrived`` (the plan has ended; holding its final point), ``aborted`` (a plan was replaced
-before its end). Each change, and each refused request, is a :class:`StatusEvent`.
+before its end, or a fault stopped it). Each change, and each refused request, is a
+:class:`StatusEvent`.
 Once a hold point exists there is always a setpoint, so the autopilot's stream never breaks.
 Times are seconds on the node's clock; positions world frame [m].
 """
@@ -21,7 +22,8 @@ __all__ = ['FlightSupervisor']
 class FlightSupervisor:
     """Tracks the active plan and produces setpoints by elapsed time, never by tick count."""
 
-    def __init__(self) -> None:
+    def __init__(self, execution: str = '') -> None:
+        self.execution = execution  # 'closed_loop' or 'open_loop': named in every status
         self.state = FlightState.IDLE
         self.plan: FlightPlan | None = None
         self.plan_start = 0.0
@@ -45,6 +47,8 @@ class FlightSupervisor:
         """The current state as an event, with the active plan's time zero, length and goal."""
         event = StatusEvent(self.state, self.plan_id, self.reason if reason is None else reason,
                             now, **fields)
+        if self.execution:
+            event.details.setdefault('execution', self.execution)
         if self.plan is not None:
             event.plan_start = round(self.plan_start, 6)
             event.plan_duration = round(self.plan.duration, 3)
@@ -115,6 +119,12 @@ class FlightSupervisor:
             self._event(now, FlightState.ABORTED, f'preempted by plan {plan_id}')
         self.plan, self.plan_start, self.plan_id = plan, t0, plan_id
         self._event(now, FlightState.FLYING, 'plan accepted')
+
+    def abort(self, now: float, reason: str, position) -> None:
+        """Stop the flight and hold ``position`` (a fault seen in flight, not a request)."""
+        self._pending = None
+        self._hold = np.asarray(position, float).copy()
+        self._event(now, FlightState.ABORTED, f'aborted to a hold: {reason}')
 
     def refuse(self, now: float, reason: str, request_id: int | None = None) -> None:
         """Report a refused request; the current flight, if any, goes on unchanged."""

@@ -28,7 +28,7 @@ from .records import LogError, Message, mcap_files, read_records
 __all__ = ['FlightLog', 'LogError', 'read_flight_log', 'TOPICS']
 
 TOPICS = ('vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
-          'status')
+          'status', 'swing/estimate')
 
 
 @dataclass
@@ -36,7 +36,8 @@ class FlightLog:
     """What a log holds, as arrays (times [s], positions [m], world frame).
 
     ``paths`` holds every planned path as ``(stamp, times (n,), positions (n, 3))``, likewise
-    ``load_paths``; ``setpoints`` has columns t, x, y, z, vx, vy, vz, ax, ay, az, tfs.
+    ``load_paths``; ``setpoints`` has columns t, x, y, z, vx, vy, vz, ax, ay, az, tfs;
+    ``swing_estimate`` the node's filter: t, phi, theta, phi_dot, theta_dot [s, rad, rad/s].
     """
 
     source: str
@@ -46,6 +47,7 @@ class FlightLog:
     paths: list = field(default_factory=list)
     load_paths: list = field(default_factory=list)
     statuses: list = field(default_factory=list)
+    swing_estimate: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
     metadata: dict = field(default_factory=dict)
     truncated: bool = False
     problems: list = field(default_factory=list)
@@ -134,6 +136,10 @@ def _fill(log: FlightLog, rows: dict) -> None:
     log.setpoints = np.array(sp, float).reshape(-1, 11)
     for key, target in (('planned_path', log.paths), ('predicted_load_path', log.load_paths)):
         target.extend(path_arrays(m) for m in rows[key] if m.poses)
+    estimates = [(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, *m.position[:2],
+                  *m.velocity[:2]) for m in rows['swing/estimate']
+                 if len(m.position) >= 2 and len(m.velocity) >= 2]
+    log.swing_estimate = np.array(estimates, float).reshape(-1, 5)
     for m in rows['status']:
         try:
             log.statuses.append(json.loads(m.data))

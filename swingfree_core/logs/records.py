@@ -105,6 +105,8 @@ def _parse(view: memoryview, out: list, top_level: bool = True) -> str | None:
 def read_records(path: Path, problems: list) -> tuple[list, bool]:
     """All records of one file in order; True if the file ended before its footer."""
     data = path.read_bytes()
+    if not data:
+        raise LogError(f'{path}: empty file, nothing recorded (0 bytes)')
     if data[1:5] != b'MCAP':
         raise LogError(f'{path}: not an MCAP file')
     records: list = []

@@ -1,0 +1,118 @@
+"""Flying the greedy policy as a state-feedback law, one tick at a time.
+
+The open-loop flight samples a plan computed once. Here every tick chooses the greedy action
+again, from a state made of
+
+* the **reference** position and velocity: what the vehicle was last commanded to be at now
+  (the integral of the actions chosen so far, exactly as the planning model moves), and
+* the **measured** swing: the estimator's load angles and rates, predicted to now.
+
+and commands the planning model's next reference as the setpoint (position, velocity, and
+the action as acceleration feed-forward). If the load swings as the model predicts, the
+setpoints are exactly those of the open-loop plan; when it does not (another cable, a knock,
+wind, the autopilot's own lag), the policy answers the swing it measures.
+
+Why the reference and not the measured position and velocity: the autopilot already closes
+the loop on position. Feeding its tracking error back through the policy as well puts two
+controllers on one error, and mocap noise on position and velocity would reach the
+setpoint directly. ``docs/results.md`` has the comparison (``state_source``).
+
+After arrival the same law goes on at the goal: it damps what swing is left instead of
+holding still. World frame ENU, metres, seconds, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V
+from ..planning.arrival import ArrivalRule
+from ..planning.greedy import GreedyPlanner
+from .plan import Setpoint
+
+__all__ = ['ClosedLoopPolicy', 'TickResult']
+
+
+@dataclass(frozen=True)
+class TickResult:
+    """What one tick commands: the setpoint, and the state the action was chosen from
+    (relative to the goal)."""
+
+    setpoint: Setpoint
+    state: np.ndarray
+    arrived: bool
+
+
+class ClosedLoopPolicy:
+    """The greedy policy on (reference position and velocity, measured swing).
+
+    Parameters
+    ----------
+    planner : greedy planner (its model is the one the reference follows)
+    goal : (3,) world-frame goal [m]
+    position, velocity : the reference to start from (the setpoint in force when the flight
+        takes over) [m], [m/s]
+    arrival : arrival rule (relative states)
+    t0 : time the flight starts [s], for ``time_from_start``
+    """
+
+    def __init__(self, planner: GreedyPlanner, goal, position, velocity,
+                 arrival: ArrivalRule, t0: float = 0.0) -> None:
+        self.planner = planner
+        self.goal = np.asarray(goal, float).copy()
+        self.position = np.asarray(position, float).copy()
+        self.velocity = np.asarray(velocity, float).copy()
+        self.arrival = arrival
+        self.t0 = float(t0)
+        self.ticks = 0
+        self.arrived_at: float | None = None
+        tau = planner.model.tau
+        self._lower, self._step = planner.grid.lower, planner.grid.step
+        self.tau = tau
+
+    def relative_state(self, swing: np.ndarray) -> np.ndarray:
+        """The state the policy sees: reference relative to the goal, with ``swing`` =
+        (phi, theta, phi_dot, theta_dot)."""
+        s = np.empty(STATE_DIM)
+        s[P] = self.position - self.goal
+        s[V] = self.velocity
+        s[6:10] = swing
+        return s
+
+    def tick(self, now: float, swing: np.ndarray) -> TickResult:
+        """Choose the action for the swing measured at ``now`` and advance the reference by
+        one step. The setpoint is the reference at ``now`` with the action as feed-forward;
+        the next tick starts from the reference one step later."""
+        state = self.relative_state(swing)
+        idx = self.planner.action_index_one(state)
+        action = self._lower + self._step * np.asarray(idx, float)
+        setpoint = Setpoint(self.position.copy(), self.velocity.copy(), action,
+                            float(now - self.t0))
+        nxt = self.planner.model.step(state, action)
+        self.position = nxt[P] + self.goal
+        self.velocity = nxt[V].copy()
+        self.ticks += 1
+        arrived = bool(self.arrival.arrived_one(state.tolist()))
+        if arrived and self.arrived_at is None:
+            self.arrived_at = float(now)
+        return TickResult(setpoint, state, arrived)
+
+    def model_swing(self, swing: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """The swing one step later as the planning model predicts it from ``swing`` under
+        ``action``: what the policy flies on when mocap is lost (dead reckoning)."""
+        s = self.relative_state(swing)
+        nxt = self.planner.model.step(s, np.asarray(action, float))
+        return np.concatenate([nxt[ETA], nxt[ETA_DOT]])
+
+    def hold_at(self, position) -> None:
+        """Hold ``position`` from now on: the goal moves there, the reference stops there."""
+        self.goal = np.asarray(position, float).copy()
+        self.position = self.goal.copy()
+        self.velocity = np.zeros(3)
+
+    @staticmethod
+    def swing_limit_exceeded(swing: np.ndarray, limit_deg: float) -> bool:
+        return bool(math.hypot(float(swing[0]), float(swing[1])) > math.radians(limit_deg))

@@ -1,0 +1,161 @@
+"""Closed-loop flight over real Fast DDS: sim_vehicle and planner_node as OS processes, the
+load knocked and blown through the simulated vehicle's disturbance topics, mocap frozen, a
+second publisher making the cable look slack."""
+
+import math
+import signal
+import time
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, Vector3
+from rclpy.qos import qos_profile_sensor_data
+from ros_harness import NodeProcess, Probe
+from sensor_msgs.msg import JointState
+
+from swingfree_core.dynamics.state import swing_angles_from_positions
+
+HOME = (-1.0, -1.0, 1.0)
+GOAL = (1.0, 0.5, 1.2)
+
+
+def measured_swing(probe, t0: float, t1: float) -> np.ndarray:
+    """Swing [deg] from the probe's pose pairs stamped in [t0, t1] (node clock)."""
+    vehicle = {round(t, 4): p for t, p in probe.vehicle}
+    pairs = [(vehicle[round(t, 4)], q) for t, q in probe.load
+             if t0 <= t <= t1 and round(t, 4) in vehicle]
+    assert len(pairs) > 50, len(pairs)
+    eta = swing_angles_from_positions(np.array([a for a, _ in pairs]),
+                                      np.array([b for _, b in pairs]))
+    return np.degrees(np.hypot(eta[:, 0], eta[:, 1]))
+
+
+def fly_knocked(ns, tmp_path, execution, knock=(0.0, 0.35, 0.0), sim=None):
+    """One flight from HOME to GOAL, knocked 2 s in; the swing 3-6 s after the plan's end."""
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': HOME, **(sim or {})},
+                      tmp_path / f'{ns[1:]}_sim.log')
+    planner = NodeProcess('planner_node', ns, {'execution': execution},
+                          tmp_path / f'{ns[1:]}_planner.log')
+    probe = Probe(ns)
+    knocker = probe.create_publisher(Vector3, 'disturbance/knock', 10)
+    estimates = []
+    probe.create_subscription(JointState, 'swing/estimate', estimates.append, 50)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load, 20.0), \
+            planner.output()
+        assert len(probe.request(GOAL).poses) > 0
+        flying = probe.spin_until(lambda: probe.events('flying'), 5.0)
+        assert flying
+        start, duration = probe.events('flying')[0]['plan_start'], \
+            probe.events('flying')[0]['plan_duration']
+        probe.spin_until(lambda: probe.vehicle[-1][0] > start + 2.0, 10.0)
+        knocker.publish(Vector3(x=knock[0], y=knock[1], z=knock[2]))
+        assert probe.spin_until(lambda: probe.vehicle[-1][0] > start + duration + 6.0, 30.0)
+        residual = float(np.max(measured_swing(probe, start + duration + 3.0,
+                                               start + duration + 6.0)))
+        statuses = list(probe.statuses)
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        code = planner.stop()
+    assert code == 0 and 'Traceback' not in planner.output(), planner.output()
+    return residual, statuses, estimates, planner
+
+
+def test_a_knocked_load_is_damped_in_closed_loop_and_not_in_open_loop(ros, tmp_path):
+    closed, statuses, estimates, planner = fly_knocked('/clk', tmp_path, 'closed_loop')
+    opened, open_statuses, _, _ = fly_knocked('/olk', tmp_path, 'open_loop')
+    assert closed <= 0.3, (closed, opened)
+    assert closed <= opened / 5, (closed, opened)
+    assert all(s.get('execution') == 'closed_loop' for s in statuses
+               if not s.get('refused'))
+    assert all(s.get('execution') == 'open_loop' for s in open_statuses
+               if not s.get('refused'))
+    # The estimate is published for logs and plots: (phi, theta) and their rates.
+    assert len(estimates) > 100 and list(estimates[-1].name) == ['phi', 'theta']
+    assert 'knock' not in planner.output()  # the node itself never sees a knock coming
+
+
+def test_a_steady_wind_only_tilts_the_load(ros, tmp_path):
+    residual, statuses, _, _ = fly_knocked('/clw', tmp_path, 'closed_loop', knock=(0, 0, 0),
+                                           sim={'wind': (0.2, -0.1, 0.0)})
+    # A wind of 0.22 m/s^2 tilts the load by 1.3 deg for good: that is all that stays.
+    tilt = math.degrees(math.atan(math.hypot(0.2, 0.1) / 9.81))
+    assert residual <= tilt + 0.3, (residual, tilt)
+    assert not any(s['state'] == 'aborted' for s in statuses), statuses
+
+
+def test_another_cable_is_measured_and_flown_without_abort(ros, tmp_path):
+    residual, statuses, _, _ = fly_knocked('/clc', tmp_path, 'closed_loop', knock=(0, 0, 0),
+                                           sim={'cable_length': 0.48})
+    beat = [s for s in statuses if s.get('heartbeat')][-1]
+    assert beat['swing_filter']['cable_length_m'] == pytest.approx(0.48, abs=0.005)
+    assert not any(s['state'] == 'aborted' for s in statuses), statuses
+    # Over DDS a cable 23% shorter than planned settles to 0.01-0.2 deg in most runs but
+    # sometimes keeps a 0.5-1.4 deg oscillation (docs/results.md): bounded, not yet 0.3.
+    assert residual < 2.0, residual
+
+
+def test_frozen_mocap_falls_back_to_the_model_and_resumes(ros, tmp_path):
+    sim = NodeProcess('sim_vehicle', '/clf', {'initial_position': HOME}, tmp_path / 's.log')
+    planner = NodeProcess('planner_node', '/clf', {}, tmp_path / 'p.log')
+    probe = Probe('/clf', poses=False)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        assert len(probe.request(GOAL).poses) > 0
+        probe.spin_until(lambda: probe.events('flying'), 5.0)
+        probe.spin_for(1.0)
+        n = len(probe.setpoints)
+        sim.proc.send_signal(signal.SIGSTOP)  # the mocap freezes, mid-flight
+        try:
+            assert probe.spin_until(lambda: any('mocap stale' in s['reason']
+                                                for s in probe.statuses), 5.0)
+            # The stream goes on through the outage.
+            assert probe.spin_until(lambda: len(probe.setpoints) > n + 25, 5.0)
+        finally:
+            sim.proc.send_signal(signal.SIGCONT)
+        assert probe.spin_until(lambda: any('closed loop resumed' in s['reason']
+                                            for s in probe.statuses), 5.0)
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+        steps = [math.dist(a[2], b[2]) for a, b in zip(probe.setpoints[n:],
+                                                        probe.setpoints[n + 1:])]
+        assert max(steps) < 4.0 / 50 + 1e-9
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        planner.stop()
+
+
+@pytest.mark.parametrize('offset', [(0.0, 0.0, -1.4), (0.0, 0.0, -0.1)])
+def test_a_cable_that_looks_slack_aborts_to_a_hold(ros, tmp_path, offset):
+    ns = '/cls' + str(int(abs(offset[2]) * 10))
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': HOME}, tmp_path / 's.log')
+    planner = NodeProcess('planner_node', ns, {}, tmp_path / 'p.log')
+    probe = Probe(ns)
+    fake = probe.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.vehicle, 20.0)
+        assert len(probe.request(GOAL).poses) > 0
+        probe.spin_until(lambda: probe.events('flying'), 5.0)
+        probe.spin_for(0.5)
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and not probe.events('aborted'):
+            # A second load publisher, at the vehicle's latest position plus offset.
+            t, p = probe.vehicle[-1]
+            msg = PoseStamped()
+            msg.header.frame_id = 'world'
+            msg.header.stamp = probe.get_clock().now().to_msg()
+            msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = \
+                (float(a + b) for a, b in zip(p, offset))
+            fake.publish(msg)
+            probe.spin_for(0.005)
+        (aborted,) = probe.events('aborted')
+        assert 'cable looks slack' in aborted['reason']
+        held = probe.setpoints[-1][2]
+        probe.spin_for(1.0)
+        assert math.dist(probe.setpoints[-1][2], held) < 1e-6  # holding still
+        assert planner.alive()
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        planner.stop()
