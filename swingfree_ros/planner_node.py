@@ -103,11 +103,11 @@ class PlannerNode(Node):
                                       self.cable_tolerance, p['mocap_noise_std'],
                                       self.step_limit.max_speed)
         self.lock = threading.Lock()
-        self.rejected_frames = 0
-        self.rejected_bounds = 0
+        self.rejected_frames = self.rejected_bounds = 0  # poses refused: frame, geofence
         self.mocap_margin = float(p['mocap_margin'])
         self.poses_received = 0
         self._last_setpoint: Setpoint | None = None
+        self._last_tick = 0.0  # node time of the last setpoint sent [s]
         self._seen_errors: set[tuple[str, str, str]] = set()
 
         self.recorder = FlightRecorder(
@@ -228,7 +228,8 @@ class PlannerNode(Node):
             if sp is not None:  # hold where the last good setpoint was, at rest
                 sp = Setpoint(sp.position, np.zeros(3), np.zeros(3), sp.time_from_start)
         if sp is not None:
-            sp, limited = self.step_limit.apply(sp, self._last_setpoint)
+            sp, limited = self.step_limit.apply(sp, self._last_setpoint, now - self._last_tick)
+            self._last_tick = now
             if limited:
                 self.get_logger().error(
                     f'setpoint step limited to {self.step_limit.max_step:.3f} m '

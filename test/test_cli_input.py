@@ -88,7 +88,13 @@ def test_any_start_either_plans_or_gives_one_line(start):
     except SystemExit as exc:
         code = exc.code
     assert code in (0, 1, 2)
-    finite = all(isinstance(v, float) and math.isfinite(v) and abs(v) <= 1e4 for v in start)
+    def number(v):
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return math.nan
+
+    finite = all(math.isfinite(number(v)) and abs(number(v)) <= 1e4 for v in start)
     if not finite:
         assert code == 2
 

@@ -35,8 +35,15 @@ def test_on_the_model_the_closed_loop_flies_the_open_loop_plan_exactly():
         np.testing.assert_allclose(tick.setpoint.acceleration, plan.actions[k], atol=1e-12)
         np.testing.assert_allclose(sample.position, plan.states[k, :3], atol=1e-9)
         swing = policy.model_swing(swing, tick.setpoint.acceleration)
-    np.testing.assert_allclose(policy.position, plan.states[-1, :3], atol=1e-9)
+    end = policy.tick(len(plan.actions) * plan.tau, swing)
+    np.testing.assert_allclose(end.setpoint.position, plan.states[-1, :3], atol=1e-9)
     np.testing.assert_allclose(swing, plan.states[-1, 6:10], atol=1e-9)
+    # A late tick moves the reference exactly as far as the time that passed.
+    late = ClosedLoopPolicy(PLANNER, GOAL, start[:3], start[3:6], ArrivalRule())
+    a0 = late.tick(0.0, start[6:10]).setpoint.acceleration
+    expected = start[:3] + start[3:6] * 0.05 + 0.5 * a0 * 0.05 ** 2
+    np.testing.assert_allclose(late.tick(0.05, start[6:10]).setpoint.position, expected,
+                               atol=1e-12)
 
 
 @pytest.mark.parametrize('case', ['knock 40 deg/s at 3 s', 'cable 0.45 m', 'cable 0.80 m',

@@ -91,8 +91,9 @@ def test_another_cable_is_measured_and_flown_without_abort(ros, tmp_path):
     beat = [s for s in statuses if s.get('heartbeat')][-1]
     assert beat['swing_filter']['cable_length_m'] == pytest.approx(0.48, abs=0.005)
     assert not any(s['state'] == 'aborted' for s in statuses), statuses
-    # Over DDS a cable 23% shorter than planned settles to 0.01-0.2 deg in most runs but
-    # sometimes keeps a 0.5-1.4 deg oscillation (docs/results.md): bounded, not yet 0.3.
+    # Over DDS a cable 23% shorter than planned settles to 0.01-0.2 deg in about half the
+    # runs and keeps a 0.5-1.4 deg oscillation in the others (docs/method.md): bounded, not
+    # yet 0.3.
     assert residual < 2.0, residual
 
 
@@ -154,6 +155,38 @@ def test_a_cable_that_looks_slack_aborts_to_a_hold(ros, tmp_path, offset):
         held = probe.setpoints[-1][2]
         probe.spin_for(1.0)
         assert math.dist(probe.setpoints[-1][2], held) < 1e-6  # holding still
+        assert planner.alive()
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        planner.stop()
+
+
+@pytest.mark.parametrize('params, knock, reason', [
+    ({'swing_limit': 5.0}, None, 'beyond swing_limit 5 deg'),
+    ({'geofence_max': (1.25, 2.0, 2.5)}, (0.6, 0.0, 0.0), 'would leave the geofence'),
+], ids=['swing_limit', 'geofence'])
+def test_the_closed_loop_aborts_to_a_hold_over_dds(ros, tmp_path, params, knock, reason):
+    ns = '/cla' + ('s' if knock is None else 'g')
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': HOME}, tmp_path / 's.log')
+    planner = NodeProcess('planner_node', ns, params, tmp_path / 'p.log')
+    probe = Probe(ns, poses=False)
+    knocker = probe.create_publisher(Vector3, 'disturbance/knock', 10)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        # The goal's hanging load is 5 cm inside the x fence in the second case.
+        assert len(probe.request((1.2, 0.0, 1.2)).poses) > 0, probe.statuses[-1:]
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None
+                                or probe.events('aborted'), 20.0)
+        if knock is not None:
+            assert not probe.events('aborted')
+            knocker.publish(Vector3(x=knock[0], y=knock[1], z=knock[2]))
+            assert probe.spin_until(lambda: probe.events('aborted'), 5.0)
+        (aborted,) = probe.events('aborted')
+        assert reason in aborted['reason'] and 'aborted to a hold' in aborted['reason']
+        held = probe.setpoints[-1][2]
+        probe.spin_for(0.5)
+        assert math.dist(probe.setpoints[-1][2], held) < 1e-6
         assert planner.alive()
     finally:
         probe.destroy_node()

@@ -217,3 +217,14 @@ def test_estimator_recovers_velocity_swing_and_rates():
     assert not est.add_load(101.0, [np.nan, 0, 0])
     with pytest.raises(StateUnavailable, match='no vehicle pose'):
         MocapStateEstimator().state(0.0, 0.1)
+
+
+def test_a_late_tick_may_move_as_far_as_the_plan_did_meanwhile():
+    limit = StepLimit(max_speed=2.0, period=0.02)
+    previous = _setpoint((0.0, 0.0, 1.0))
+    wanted = _setpoint((0.07, 0.0, 1.0))  # 3.5 m/s over one period, 1.75 m/s over two
+    assert limit.apply(wanted, previous, elapsed=0.02)[1]
+    out, limited = limit.apply(wanted, previous, elapsed=0.04)
+    assert not limited and out is wanted
+    out, limited = limit.apply(_setpoint((5.0, 0.0, 1.0)), previous, elapsed=60.0)
+    assert limited and np.linalg.norm(out.position - previous.position) == pytest.approx(2.0)

@@ -236,6 +236,7 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
                 if method == 'closed_loop_measured' and f.kf.ready:
                     m = f.measured(now)
                     policy.position, policy.velocity = m[P], m[V]
+                    policy._t_last = now  # measured at now: nothing to move on
                 tick = policy.tick(now, swing)
                 sp = tick.setpoint
                 command = (sp.position, sp.velocity, sp.acceleration)

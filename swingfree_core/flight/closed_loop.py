@@ -7,15 +7,16 @@ again, from a state made of
   (the integral of the actions chosen so far, exactly as the planning model moves), and
 * the **measured** swing: the estimator's load angles and rates, predicted to now.
 
-and commands the planning model's next reference as the setpoint (position, velocity, and
-the action as acceleration feed-forward). If the load swings as the model predicts, the
-setpoints are exactly those of the open-loop plan; when it does not (another cable, a knock,
-wind, the autopilot's own lag), the policy answers the swing it measures.
+and commands the reference with the action as acceleration feed-forward; the reference moves
+on under that action until the next tick, exactly as the planning model moves. If the load
+swings as the model predicts, the setpoints are exactly those of the open-loop plan; when
+it does not (another cable, a knock, wind, the autopilot's own lag), the policy answers the
+swing it measures.
 
 Why the reference and not the measured position and velocity: the autopilot already closes
 the loop on position. Feeding its tracking error back through the policy as well puts two
 controllers on one error, and mocap noise on position and velocity would reach the
-setpoint directly. ``docs/results.md`` has the comparison (``state_source``).
+setpoint directly. ``docs/results.md`` compares both (``closed_loop_measured``).
 
 After arrival the same law goes on at the goal: it damps what swing is left instead of
 holding still. World frame ENU, metres, seconds, radians.
@@ -69,9 +70,10 @@ class ClosedLoopPolicy:
         self.t0 = float(t0)
         self.ticks = 0
         self.arrived_at: float | None = None
-        tau = planner.model.tau
+        self.tau = planner.model.tau
         self._lower, self._step = planner.grid.lower, planner.grid.step
-        self.tau = tau
+        self._t_last: float | None = None
+        self._action = np.zeros(3)
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
         """The state the policy sees: reference relative to the goal, with ``swing`` =
@@ -83,17 +85,21 @@ class ClosedLoopPolicy:
         return s
 
     def tick(self, now: float, swing: np.ndarray) -> TickResult:
-        """Choose the action for the swing measured at ``now`` and advance the reference by
-        one step. The setpoint is the reference at ``now`` with the action as feed-forward;
-        the next tick starts from the reference one step later."""
+        """Move the reference to ``now`` under the action in force (exactly, as the planning
+        model moves: a late or early tick changes nothing but when the action is chosen),
+        choose the action for the swing measured at ``now``, and command the reference at
+        ``now`` with the action as feed-forward."""
+        if self._t_last is not None:
+            dt = min(max(now - self._t_last, 0.0), 0.1)
+            self.position = self.position + self.velocity * dt + 0.5 * self._action * dt * dt
+            self.velocity = self.velocity + self._action * dt
+        self._t_last = float(now)
         state = self.relative_state(swing)
         idx = self.planner.action_index_one(state)
         action = self._lower + self._step * np.asarray(idx, float)
+        self._action = action
         setpoint = Setpoint(self.position.copy(), self.velocity.copy(), action,
                             float(now - self.t0))
-        nxt = self.planner.model.step(state, action)
-        self.position = nxt[P] + self.goal
-        self.velocity = nxt[V].copy()
         self.ticks += 1
         arrived = bool(self.arrival.arrived_one(state.tolist()))
         if arrived and self.arrived_at is None:
@@ -112,6 +118,7 @@ class ClosedLoopPolicy:
         self.goal = np.asarray(position, float).copy()
         self.position = self.goal.copy()
         self.velocity = np.zeros(3)
+        self._action = np.zeros(3)
 
     @staticmethod
     def swing_limit_exceeded(swing: np.ndarray, limit_deg: float) -> bool:

@@ -86,10 +86,14 @@ class ClosedLoopFlight:
             return None
         p = self.policy
         ghost = ClosedLoopPolicy(self.planner, p.goal, p.position, p.velocity, p.arrival)
+        ghost._t_last, ghost._action = p._t_last, p._action
         s = np.asarray(swing, float)
+        t = now
         for _ in range(max(int(round((t_start - now) / ghost.tau)), 0)):
-            tick = ghost.tick(0.0, s)
+            tick = ghost.tick(t, s)
             s = ghost.model_swing(s, tick.setpoint.acceleration)
+            t += ghost.tau
+        ghost.tick(t, s)  # the reference at t_start
         out = np.empty(STATE_DIM)
         out[P], out[V] = ghost.position, ghost.velocity
         out[ETA], out[ETA_DOT] = s[:2], s[2:]

@@ -45,6 +45,9 @@ class SwingFeedback:
         self.flight = ClosedLoopFlight(planner, geofence, swing_limit_deg, cable,
                                        cable_tolerance, max_speed) if closed_loop else None
         self._backlog: deque = deque(maxlen=10000)
+        # Faster mocap is averaged over this long before the filter takes it: 1000 Hz costs
+        # about what 200 Hz does, with the noise of the average.
+        self.bin_s = 0.005
 
     def add_pose(self, is_vehicle: bool, t: float, position: np.ndarray) -> None:
         """A pose the node accepted, at node time ``t`` [s]; the filter takes it later."""
@@ -60,7 +63,7 @@ class SwingFeedback:
         poses = sorted(self._backlog, key=lambda item: (item[1], not item[0]))
         self._backlog.clear()
         kf = self.filter
-        for is_vehicle, t, position in poses:
+        for is_vehicle, t, position in _binned(poses, self.bin_s):
             (kf.add_vehicle if is_vehicle else kf.add_load)(t, position)
 
     def swing(self, now: float) -> np.ndarray | None:
@@ -105,3 +108,35 @@ class SwingFeedback:
     def commanded(self, now: float, acceleration: np.ndarray) -> None:
         """The acceleration sent at ``now``: the filter's loose measurement of the real one."""
         self.filter.add_acceleration(now, acceleration)
+
+
+def _binned(poses: list, width: float) -> list:
+    """(is_vehicle, t, position) sorted by time, averaged per body over bins of ``width``
+    seconds: each bin gives one pose at its samples' mean time and mean position. Both
+    bodies of the same frames get the same mean time, so the filter still pairs them."""
+    out: list = []
+    groups: dict = {}
+    current = None
+    for is_vehicle, t, position in poses:
+        key = int(t // width)
+        if key != current:
+            out.extend(_flush(groups))
+            current = key
+        groups.setdefault(is_vehicle, []).append((t, position))
+    out.extend(_flush(groups))
+    return out
+
+
+def _flush(groups: dict) -> list:
+    flushed = []
+    for is_vehicle in (True, False):  # a frame's vehicle before its load
+        items = groups.pop(is_vehicle, None)
+        if not items:
+            continue
+        if len(items) == 1:
+            flushed.append((is_vehicle, items[0][0], items[0][1]))
+        else:
+            times = [t for t, _ in items]
+            flushed.append((is_vehicle, sum(times) / len(times),
+                            np.mean([p for _, p in items], axis=0)))
+    return flushed
