@@ -207,7 +207,16 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
             assert probe.spin_until(lambda p=probe: len(p.setpoints) > 5, 20.0)
             np.testing.assert_allclose(probe.setpoints[-1][2], starts[ns], atol=1e-3)
         for ns, probe in probes.items():
-            assert len(probe.request(goals[ns]).poses) > 0
+            # Four node processes on 2 cores: a planner can stall for ~0.3 s and refuse a
+            # request as 'mocap is stale' (docs/benchmarks.md, soak); ask again then.
+            for _ in range(3):
+                if len(probe.request(goals[ns]).poses) > 0:
+                    break
+                assert probe.spin_until(lambda p=probe: p.statuses and 'mocap is stale'
+                                        in p.statuses[-1]['reason'], 2.0), probe.statuses[-1:]
+                probe.spin_for(0.5)
+            else:
+                raise AssertionError(f'{ns}: every request refused')
         for ns, probe in probes.items():
             others = [p for n, p in probes.items() if n != ns]
             assert probe.spin_until(lambda p=probe: p.last_status(state='arrived') is not None,

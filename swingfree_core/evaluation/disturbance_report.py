@@ -63,8 +63,9 @@ def _plot_residuals(path: Path, rows: list[dict]) -> None:
                      else 'nine-waypoint mission (worst segment)')
     axes[0].set_yticks(y, cases)
     axes[0].invert_yaxis()
-    axes[1].legend(loc='lower right')
-    _save(fig, path)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc='lower center', ncol=3)
+    _save(fig, path, rect=(0, 0.05, 1, 1))
 
 
 def _plot_knock(path: Path, psi) -> None:
