@@ -21,8 +21,6 @@ from geometry_msgs.msg import Vector3
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / 'test'))
 from ros_harness import NodeProcess, Probe  # noqa: E402
 
-from swingfree_core.dynamics.state import swing_angles_from_positions  # noqa: E402
-
 START, GOAL = (-2.0, -2.0, 1.0), (0.0, 0.0, 1.0)
 CASES = {'nominal': {}, 'cable 0.45 m': {'cable_length': 0.45},
          'cable 0.80 m': {'cable_length': 0.80}, 'knock 40 deg/s at 3 s': {},
@@ -30,14 +28,8 @@ CASES = {'nominal': {}, 'cable 0.45 m': {'cable_length': 0.45},
 
 
 def swing_deg(probe, t0: float, t1: float) -> np.ndarray:
-    vehicle = {round(t, 4): p for t, p in probe.vehicle}
-    pairs = [(vehicle[round(t, 4)], q) for t, q in probe.load
-             if t0 <= t <= t1 and round(t, 4) in vehicle]
-    if len(pairs) < 10:
-        return np.array([np.nan])
-    eta = swing_angles_from_positions(np.array([a for a, _ in pairs]),
-                                      np.array([b for _, b in pairs]))
-    return np.degrees(np.hypot(eta[:, 0], eta[:, 1]))
+    swing = probe.pair_swing_deg(t0, t1)
+    return swing if len(swing) >= 10 else np.array([np.nan])
 
 
 def fly(n: int, case: str, execution: str, out: Path) -> dict:

@@ -14,6 +14,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetPlan
@@ -22,6 +23,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from swingfree_core.dynamics.state import swing_angles_from_positions
 from swingfree_ros.conversions import pose_position, setpoint_fields
 from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
@@ -95,6 +97,17 @@ class Probe(Node):
 
     def spin_until(self, predicate, timeout: float) -> bool:
         return spin_until(self, predicate, timeout)
+
+    def pair_swing_deg(self, t0: float, t1: float) -> np.ndarray:
+        """Swing [deg] of the vehicle/load pose pairs (same stamp) stamped in [t0, t1]."""
+        vehicle = {round(t, 4): p for t, p in self.vehicle}
+        pairs = [(vehicle[round(t, 4)], q) for t, q in self.load
+                 if t0 <= t <= t1 and round(t, 4) in vehicle]
+        if not pairs:
+            return np.zeros(0)
+        eta = swing_angles_from_positions(np.array([a for a, _ in pairs]),
+                                          np.array([b for _, b in pairs]))
+        return np.degrees(np.hypot(eta[:, 0], eta[:, 1]))
 
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)

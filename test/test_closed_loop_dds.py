@@ -13,21 +13,15 @@ from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe
 from sensor_msgs.msg import JointState
 
-from swingfree_core.dynamics.state import swing_angles_from_positions
-
 HOME = (-1.0, -1.0, 1.0)
 GOAL = (1.0, 0.5, 1.2)
 
 
 def measured_swing(probe, t0: float, t1: float) -> np.ndarray:
     """Swing [deg] from the probe's pose pairs stamped in [t0, t1] (node clock)."""
-    vehicle = {round(t, 4): p for t, p in probe.vehicle}
-    pairs = [(vehicle[round(t, 4)], q) for t, q in probe.load
-             if t0 <= t <= t1 and round(t, 4) in vehicle]
-    assert len(pairs) > 50, len(pairs)
-    eta = swing_angles_from_positions(np.array([a for a, _ in pairs]),
-                                      np.array([b for _, b in pairs]))
-    return np.degrees(np.hypot(eta[:, 0], eta[:, 1]))
+    swing = probe.pair_swing_deg(t0, t1)
+    assert len(swing) > 50, len(swing)
+    return swing
 
 
 def fly_knocked(ns, tmp_path, execution, knock=(0.0, 0.35, 0.0), sim=None):

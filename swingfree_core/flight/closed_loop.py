@@ -24,7 +24,6 @@ holding still. World frame ENU, metres, seconds, radians.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -112,14 +111,3 @@ class ClosedLoopPolicy:
         s = self.relative_state(swing)
         nxt = self.planner.model.step(s, np.asarray(action, float))
         return np.concatenate([nxt[ETA], nxt[ETA_DOT]])
-
-    def hold_at(self, position) -> None:
-        """Hold ``position`` from now on: the goal moves there, the reference stops there."""
-        self.goal = np.asarray(position, float).copy()
-        self.position = self.goal.copy()
-        self.velocity = np.zeros(3)
-        self._action = np.zeros(3)
-
-    @staticmethod
-    def swing_limit_exceeded(swing: np.ndarray, limit_deg: float) -> bool:
-        return bool(math.hypot(float(swing[0]), float(swing[1])) > math.radians(limit_deg))
