@@ -14,6 +14,7 @@
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -26,6 +27,11 @@
   <exec_depend>python3-mcap-ros2-support</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
+
+  <!-- Only px4_bridge and crazyflie_bridge import these, when they start; they come from the
+       user's workspace (PX4/px4_msgs, IMRCLab/crazyswarm2), not from a package registry. -->
+  <exec_depend>px4_msgs</exec_depend>
+  <exec_depend>crazyflie_interfaces</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -16,6 +16,7 @@ setup(
         (f'share/{PACKAGE}', ['package.xml']),
         (f'share/{PACKAGE}/params', glob('params/*.yaml')),
         (f'share/{PACKAGE}/launch', glob('launch/*.py')),
+        (f'share/{PACKAGE}/foxglove', glob('foxglove/*.json')),
     ],
     # The runtime section of requirements.txt (which pins the versions), less the ROS packages
     # that a ROS install provides; test/test_install_metadata.py keeps the two in step.
@@ -33,6 +34,8 @@ setup(
             'planner_node = swingfree_ros.planner_node:main',
             'sim_vehicle = swingfree_ros.sim_vehicle:main',
             'mission = swingfree_ros.mission:main',
+            'px4_bridge = swingfree_ros.px4_bridge:main',
+            'crazyflie_bridge = swingfree_ros.crazyflie_bridge:main',
         ],
     },
 )

@@ -23,4 +23,5 @@ swingfree_planner:
     swing_limit: 30.0         # deg, closed loop: a larger measured swing aborts to a hold
     mocap_noise_std: 0.001    # m, the swing filter's noise floor (it learns the real one)
     cable_tolerance: 0.4      # refuse to plan (abort in flight) when mocap puts the load this fraction off cable_length
+    marker_rate_hz: 20.0      # Hz, the markers topic for Foxglove or RViz; 0 = none
     max_setpoint_speed: 4.0   # m/s, faster plans are refused; no setpoint moves more per tick / rate_hz

@@ -10,6 +10,7 @@ import argparse
 import json
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -125,6 +126,8 @@ def _add_logs(sub) -> None:
     p.add_argument('flights', nargs='+', type=Path,
                    help='flight logs: our .mcap files, any .mcap, or ros2 bag directories')
     p.add_argument('--out', type=Path, default=None, help='directory for the PNG figures')
+    p.add_argument('--html', type=Path, default=None, metavar='FILE',
+                   help='also write one self-contained HTML page: summary table and figures')
     p.add_argument('--json', action='store_true')
     p = sub.add_parser('recover', help='make a valid, indexed MCAP of a truncated flight log')
     p.add_argument('file', type=Path)
@@ -258,21 +261,29 @@ def _cmd_compare(args) -> int:
     from .evaluation.compare import compare_flight
     from .evaluation.plots import plot_flight_comparison
     from .logs.reader import read_flight_log
-    results, bad = [], []
-    for flight in _flight_sources(args.flights):
-        try:
-            comparison = compare_flight(read_flight_log(flight, setpoints=False))
-        except SwingfreeError as exc:  # one bad file must not hide the good flights
-            bad.append({'source': str(flight), 'error': str(exc)})
-            continue
-        if args.out:
-            args.out.mkdir(parents=True, exist_ok=True)
-            png = args.out / f'{flight.stem or flight.name}_compare.png'
-            plot_flight_comparison(png, comparison, f'{flight.name}: flown vs predicted')
-            comparison.summary['plot'] = str(png)
-        results.append(comparison.summary)
+    results, bad, figures = [], [], {}
+    with tempfile.TemporaryDirectory() as scratch:
+        for flight in _flight_sources(args.flights):
+            try:
+                comparison = compare_flight(read_flight_log(flight, setpoints=False))
+            except SwingfreeError as exc:  # one bad file must not hide the good flights
+                bad.append({'source': str(flight), 'error': str(exc)})
+                continue
+            if args.out or args.html:
+                folder = args.out or Path(scratch)
+                folder.mkdir(parents=True, exist_ok=True)
+                png = folder / f'{flight.stem or flight.name}_compare.png'
+                plot_flight_comparison(png, comparison, f'{flight.name}: flown vs predicted')
+                figures[comparison.summary['source']] = png.read_bytes()
+                if args.out:
+                    comparison.summary['plot'] = str(png)
+            results.append(comparison.summary)
     if not results and len(bad) == 1:  # one flight asked for, and it is bad: an error
         raise ConfigError(bad[0]['error'])
+    if args.html:
+        from .evaluation.html_report import write_html_report
+        write_html_report(args.html, results, figures, bad, 'swingfree flight report: ' +
+                          ', '.join(str(p) for p in args.flights), __version__)
     status = (2 if not results else 1) if bad else 0
     if args.json:
         everything = results + bad
@@ -303,6 +314,8 @@ def _cmd_compare(args) -> int:
         print(f'note: {note}')
     if args.out:
         print(f'plots: {args.out}/*_compare.png')
+    if args.html:
+        print(f'report: {args.html}')
     return status
 
 

@@ -29,6 +29,7 @@ class Param:
     minimum: float = -math.inf
     maximum: float = math.inf
     choices: tuple[str, ...] = ()  # the allowed values of a 'str' parameter, if limited
+    nan_means: str = ''  # for a 'float' that may be NaN: what NaN stands for
 
     def range_text(self) -> str:
         lo = '' if self.minimum == -math.inf else f'{self.minimum:g}'
@@ -72,6 +73,8 @@ class Param:
             value = int(value)
         else:
             value = float(value)
+            if math.isnan(value) and self.nan_means and not element:
+                return value
         if not math.isfinite(value) or not self.minimum <= value <= self.maximum:
             what = 'each component' if element else 'it'
             raise ConfigError(f'parameter {name!r} = {value:g} is out of range: {what} must be '

@@ -11,7 +11,6 @@ import math
 import struct
 import sys
 import threading
-import traceback
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -45,9 +44,10 @@ from swingfree_core.planning.psi_file import load_psi_file
 
 from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
 from .flight_recorder import FlightRecorder
+from .flight_view import FlightView
 from .params import declare_parameters, default_psi_file
 from .pose_intake import PoseIntake
-from .runner import run_node
+from .runner import UnexpectedErrors, run_node
 from .stream import FixedRateLoop
 
 __all__ = ['PlannerNode', 'main']
@@ -108,7 +108,8 @@ class PlannerNode(Node):
         self.poses_received = 0
         self._last_setpoint: Setpoint | None = None
         self._last_tick = 0.0  # node time of the last setpoint sent [s]
-        self._seen_errors: set[tuple[str, str, str]] = set()
+        self.unexpected = UnexpectedErrors(self.get_logger())
+        self.view = FlightView(self.frame_id)
 
         self.recorder = FlightRecorder(
             p['log_dir'], metadata={'psi': self.value.psi.tolist(), 'psi_file': psi_file,
@@ -135,7 +136,8 @@ class PlannerNode(Node):
                        'planned_path': self.path_pub.topic_name,
                        'predicted_load_path': self.load_path_pub.topic_name,
                        'status': self.status_pub.topic_name,
-                       'swing/estimate': self.estimate_pub.topic_name}
+                       'swing/estimate': self.estimate_pub.topic_name,
+                       'markers': self.view.start(self, p['marker_rate_hz'], self.recorder)}
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines: a plan being computed in the
         # service callback cannot hold it back, and a late tick never shifts the next one.
@@ -182,6 +184,7 @@ class PlannerNode(Node):
                 self.supervisor.set_hold_if_unset(position)
             if verdict:
                 self.feedback.add_pose(body == 'vehicle', verdict.time, position)
+                setattr(self.view, body, position)
         if verdict.resynced:
             self._report(f'mocap clock re-anchored after {verdict.reason} stamps: offset '
                          f'{self.estimator.clock.offset:+.3f} s (node minus mocap)', now)
@@ -223,7 +226,7 @@ class PlannerNode(Node):
                     sp = self.supervisor.setpoint(now)
                 events = self.supervisor.pop_events()
         except Exception as exc:  # noqa: BLE001 - the stream must go on whatever happens
-            self._log_unexpected('the setpoint stream', exc)
+            self.unexpected.log('the setpoint stream', exc)
             sp, events = self._last_setpoint, []
             if sp is not None:  # hold where the last good setpoint was, at rest
                 sp = Setpoint(sp.position, np.zeros(3), np.zeros(3), sp.time_from_start)
@@ -235,7 +238,7 @@ class PlannerNode(Node):
                     f'setpoint step limited to {self.step_limit.max_step:.3f} m '
                     f'(max_setpoint_speed); {self.step_limit.limited} ticks so far',
                     throttle_duration_sec=2.0)
-            self._last_setpoint = sp
+            self._last_setpoint, self.view.setpoint = sp, sp.position
             msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
                                 sp.time_from_start)
             self.setpoint_pub.publish(msg)
@@ -250,17 +253,6 @@ class PlannerNode(Node):
             self._publish_status(event)
         for note in notes:
             self._report(note, now)
-
-    def _log_unexpected(self, where: str, exc: BaseException) -> None:
-        """Log an error that is a bug, with its traceback the first time it is seen."""
-        key = (where, type(exc).__name__, str(exc).splitlines()[0] if str(exc) else '')
-        if key in self._seen_errors:
-            self.get_logger().error(f'{where} failed again: {exc!r}',
-                                    throttle_duration_sec=5.0)
-            return
-        self._seen_errors.add(key)
-        trace = ''.join(traceback.format_exception(exc))
-        self.get_logger().error(f'{where} failed unexpectedly (the node goes on): {trace}')
 
     def _on_heartbeat(self) -> None:
         self.recorder.poll()
@@ -302,7 +294,7 @@ class PlannerNode(Node):
                 reason = str(exc)
             else:
                 reason = f'internal error: {type(exc).__name__}: {exc}'
-                self._log_unexpected('planning', exc)
+                self.unexpected.log('planning', exc)
             self.get_logger().error(f'plan_to_waypoint refused: {reason}')
             with self.lock:
                 self.supervisor.refuse(now, reason, request_id)
@@ -315,8 +307,9 @@ class PlannerNode(Node):
         path = make_path(self.frame_id, t0, plan.tau, plan.states[:, P])
         response.plan = path
         if fly:
-            load_path = make_path(self.frame_id, t0, plan.tau,
-                                  plan.load_positions(self.load.cable_length))
+            load_positions = plan.load_positions(self.load.cable_length)
+            load_path = make_path(self.frame_id, t0, plan.tau, load_positions)
+            self.view.set_load_path(load_positions)
             installed = self.now()
             if installed > t0:
                 self.get_logger().warn(f'planning took {1e3 * (installed - now):.0f} ms, more '

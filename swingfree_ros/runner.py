@@ -8,12 +8,13 @@ import signal
 import sys
 import threading
 import time
+import traceback
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-__all__ = ['run_node', 'spin_until']
+__all__ = ['run_node', 'spin_until', 'UnexpectedErrors']
 
 
 def run_node(make_node, name: str, args: list[str] | None = None,
@@ -71,3 +72,21 @@ def spin_until(node, predicate, timeout: float, poll: float = 0.01) -> bool:
             return True
         rclpy.spin_once(node, timeout_sec=poll)
     return bool(predicate())
+
+
+class UnexpectedErrors:
+    """Logs an error that is a bug, with its traceback the first time it is seen, then as one
+    throttled line: a node that goes on after an error must still say where it broke."""
+
+    def __init__(self, logger) -> None:
+        self.logger = logger
+        self._seen: set[tuple[str, str, str]] = set()
+
+    def log(self, where: str, exc: BaseException) -> None:
+        key = (where, type(exc).__name__, str(exc).splitlines()[0] if str(exc) else '')
+        if key in self._seen:
+            self.logger.error(f'{where} failed again: {exc!r}', throttle_duration_sec=5.0)
+            return
+        self._seen.add(key)
+        trace = ''.join(traceback.format_exception(exc))
+        self.logger.error(f'{where} failed unexpectedly (the node goes on): {trace}')

@@ -11,6 +11,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -35,7 +36,7 @@ class NodeProcess:
     """One executable with ROS arguments; stopped with SIGINT like Ctrl-C, killed if stuck."""
 
     def __init__(self, exe: str, namespace: str = '/', params: dict | None = None,
-                 log_path: Path | None = None) -> None:
+                 log_path: Path | None = None, env: dict | None = None) -> None:
         args = [str(BIN / exe), '--ros-args', '-r', f'__ns:={namespace}']
         for key, value in (params or {}).items():
             if isinstance(value, (list, tuple)):
@@ -44,7 +45,7 @@ class NodeProcess:
         self.log_path = log_path
         self._log = open(log_path, 'w') if log_path else subprocess.DEVNULL
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
-                                     env=dict(os.environ))
+                                     env=dict(env or os.environ))
 
     def alive(self) -> bool:
         return self.proc.poll() is None
@@ -63,6 +64,45 @@ class NodeProcess:
 
     def output(self) -> str:
         return self.log_path.read_text() if self.log_path else ''
+
+
+class Echo:
+    """``test/echo_messages.py`` in its own process: every message on some topics, as the
+    autopilot's side of a bridge would receive them, with the receive time (monotonic)."""
+
+    def __init__(self, topics: dict[str, str], env: dict) -> None:
+        args = [sys.executable, str(Path(__file__).with_name('echo_messages.py'))]
+        for topic, type_name in topics.items():
+            args += [type_name, topic]
+        self.lines: list[dict] = []
+        self.proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True, env=env)
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(json.loads(line))
+
+    def wait_ready(self, timeout: float = 20.0) -> None:
+        deadline = time.monotonic() + timeout
+        while not any(m.get('ready') for m in self.lines):
+            assert self.proc.poll() is None, self.proc.stderr.read()
+            assert time.monotonic() < deadline, 'echo_messages did not start'
+            time.sleep(0.02)
+
+    def messages(self, topic: str, since: float = -np.inf) -> list[dict]:
+        """(receive time, fields) of each message on ``topic`` received after ``since``."""
+        return [m for m in list(self.lines) if m.get('topic') == topic and m['t'] > since]
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
 
 
 class Probe(Node):

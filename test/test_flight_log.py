@@ -1,12 +1,15 @@
 """Flight logs: real MCAP written by the node, read back by rosbags, crash recovery, replay."""
 
+import base64
 import json
 import math
+import re
 import resource
 import signal
 import subprocess
 import sys
 import time
+from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
@@ -17,12 +20,13 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from swingfree_core.dynamics.state import swing_angles_from_positions
 from swingfree_core.evaluation.compare import compare_flight
 from swingfree_core.logs.reader import read_flight_log
 from swingfree_core.logs.records import LogError
 
 TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
-          'status', 'swing/estimate'}
+          'status', 'swing/estimate', 'markers'}
 
 
 def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wait_log=True):
@@ -408,3 +412,175 @@ def test_a_missing_log_dir_is_created_and_a_removed_one_is_recreated(tmp_path):
     assert not rec.error
     with AnyReader([second]) as reader:
         assert [c.msgcount for c in reader.connections] == [10]
+
+
+def _log_messages(path, topics):
+    """{topic: [(log time [s], message)]} of the given topics, read by rosbags."""
+    out = {t: [] for t in topics}
+    with AnyReader([path]) as reader:
+        conns = [c for c in reader.connections if c.topic in out]
+        for conn, t, raw in reader.messages(connections=conns):
+            out[conn.topic].append((t * 1e-9, reader.deserialize(raw, conn.msgtype)))
+    return out
+
+
+def test_the_logged_markers_show_the_load_swinging(clean_flight):
+    _, files, _ = clean_flight
+    ns = '/logclean'
+    logged = _log_messages(files[0], [f'{ns}/markers', f'{ns}/predicted_load_path',
+                                      f'{ns}/vehicle/pose', f'{ns}/load/pose'])
+    arrays = logged[f'{ns}/markers']
+    duration = arrays[-1][0] - arrays[0][0]
+    assert len(arrays) > 10 and abs(len(arrays) / duration - 20.0) < 4.0  # marker_rate_hz
+    (_, predicted), = logged[f'{ns}/predicted_load_path']
+    predicted = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z]
+                          for p in predicted.poses])
+    swing = []
+    for _, msg in arrays:
+        by_id = {m.id: m for m in msg.markers}
+        assert set(by_id) == {0, 1, 2, 3, 4, 5}
+        assert {m.ns for m in msg.markers} == {'swingfree'}
+        assert {m.header.frame_id for m in msg.markers} == {'world'}
+        vehicle = np.array([by_id[0].pose.position.x, by_id[0].pose.position.y,
+                            by_id[0].pose.position.z])
+        load = np.array([by_id[2].pose.position.x, by_id[2].pose.position.y,
+                         by_id[2].pose.position.z])
+        ends = np.array([[p.x, p.y, p.z] for p in by_id[1].points])
+        assert np.allclose(ends, [vehicle, load])  # the cable joins vehicle and load
+        assert abs(np.linalg.norm(load - vehicle) - 0.62) < 0.01
+        deg = float(np.degrees(np.linalg.norm(swing_angles_from_positions(vehicle, load))))
+        assert by_id[5].text == f'swing {deg:.1f} deg'
+        path = np.array([[p.x, p.y, p.z] for p in by_id[4].points])
+        assert len(path) <= 81 and np.allclose(path[-1], predicted[-1])
+        assert all(np.min(np.abs(predicted - q).max(axis=1)) < 1e-9 for q in path)
+        swing.append(deg)
+    swing = np.array(swing)
+    # The load swings during the move and settles after it: a replay shows both.
+    assert swing.max() > 2.0 and swing[-5:].max() < 0.5 * swing.max()
+    # Each marker frame agrees with the mocap pair (same stamp) logged last before it.
+    def stamped(body):
+        return {(m.header.stamp.sec, m.header.stamp.nanosec): (t, m.pose.position)
+                for t, m in logged[f'{ns}/{body}/pose']}
+    vehicle, load = stamped('vehicle'), stamped('load')
+    pairs = sorted((vehicle[k][0], vehicle[k][1], load[k][1]) for k in vehicle.keys() & load)
+    pair_t = np.array([t for t, _, _ in pairs])
+    for (t, _), deg in zip(arrays[::10], swing[::10]):
+        _, v, q = pairs[max(np.searchsorted(pair_t, t) - 1, 0)]
+        pair = np.degrees(np.linalg.norm(swing_angles_from_positions(
+            np.array([v.x, v.y, v.z]), np.array([q.x, q.y, q.z]))))
+        assert abs(pair - deg) < 1.0
+
+
+def _layout_paths(layout: dict):
+    """(topic, field path) of every message path the layout's panels read."""
+    for key, panel in layout['configById'].items():
+        if key.startswith('3D!'):
+            yield from ((topic, '') for topic in panel['topics'])
+        for series in panel.get('paths', []):
+            topic, _, fields = series['value'].partition('.')
+            yield topic, fields
+        if 'topicPath' in panel:
+            topic, _, fields = panel['topicPath'].partition('.')
+            yield topic, fields
+
+
+def _panel_ids(node) -> set[str]:
+    if isinstance(node, str):
+        return {node}
+    return _panel_ids(node['first']) | _panel_ids(node['second'])
+
+
+def _resolve(msg, fields: str):
+    for part in re.findall(r'([A-Za-z_]\w*)((?:\[\d+\])*)', fields):
+        msg = getattr(msg, part[0])
+        for index in re.findall(r'\[(\d+)\]', part[1]):
+            msg = msg[int(index)]
+    return msg
+
+
+def test_the_foxglove_layout_opens_on_a_flight_log(clean_flight, repo):
+    _, files, _ = clean_flight
+    layout = json.loads((repo / 'foxglove' / 'swingfree.json').read_text())
+    assert _panel_ids(layout['layout']) == set(layout['configById'])
+    assert layout['configById']['3D!flight']['followTf'] == 'world'  # the markers' frame
+    wanted = list(_layout_paths(layout))
+    ns = '/logclean'  # the test flight's namespace; the demo flies in '/'
+    logged = _log_messages(files[0], {f'{ns}{topic}' for topic, _ in wanted})
+    for topic, fields in wanted:
+        messages = logged[f'{ns}{topic}']
+        assert messages, f'the layout shows {topic}, which the log does not have'
+        if fields:
+            value = _resolve(messages[-1][1], fields)
+            if topic != '/status':
+                assert isinstance(value, (int, float)) and math.isfinite(value), (topic, fields)
+            else:
+                assert json.loads(value)['state']
+
+
+class _Page(HTMLParser):
+    """The parts of the report page a reader relies on."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.tags: list[tuple[str, dict]] = []
+        self.rows: list[list[str]] = []
+        self._cell: list[str] | None = None
+        self._in_summary = False
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        self.tags.append((tag, attrs))
+        if tag == 'table' and attrs.get('class') == 'summary':
+            self._in_summary = True
+        elif tag == 'tr' and self._in_summary:
+            self.rows.append([])
+        elif tag in ('td', 'th') and self._in_summary:
+            self._cell = []
+
+    def handle_endtag(self, tag):
+        if tag in ('td', 'th') and self._cell is not None:
+            self.rows[-1].append(''.join(self._cell).strip())
+            self._cell = None
+        elif tag == 'table':
+            self._in_summary = False
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def test_compare_html_is_one_self_contained_page_per_flight_directory(clean_flight, tmp_path):
+    _, files, _ = clean_flight
+    flights = tmp_path / 'flights'
+    flights.mkdir()
+    for name in ('a_plan0001.mcap', 'b_plan0002.mcap'):
+        (flights / name).write_bytes(files[0].read_bytes())
+    (flights / 'c_broken.mcap').write_bytes(b'not a flight log')
+    page_path = tmp_path / 'report.html'
+    out = subprocess.run([str(BIN / 'swingfree'), 'compare', str(flights), '--html',
+                          str(page_path)], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 1, out.stderr  # one file skipped
+    assert f'report: {page_path}' in out.stdout
+    text = page_path.read_text()
+    page = _Page()
+    page.feed(text)
+    header, *rows = page.rows
+    assert header[0] == 'flight' and len(header) == 11
+    assert [r[0] for r in rows] == ['a_plan0001.mcap', 'b_plan0002.mcap']
+    summary = json.loads(subprocess.run([str(BIN / 'swingfree'), 'compare', str(files[0]),
+                                         '--json'], capture_output=True, text=True,
+                                        timeout=300).stdout)
+    assert rows[0][1] == f"{summary['flown']['max_swing_deg']:.2f}"
+    assert rows[0][7] == f"{summary['dp']['max_swing_deg']:.2f}"
+    images = [a for tag, a in page.tags if tag == 'img']
+    assert len(images) == 2
+    for image in images:
+        assert image['src'].startswith('data:image/png;base64,')
+        png = base64.b64decode(image['src'].split(',', 1)[1])
+        assert png[:8] == b'\x89PNG\r\n\x1a\n' and len(png) > 20_000
+    # Self-contained: nothing is fetched from anywhere else.
+    for tag, attrs in page.tags:
+        for key in ('src', 'href'):
+            value = attrs.get(key, '')
+            assert not value or value.startswith(('data:', '#')), (tag, attrs)
+    assert 'c_broken.mcap' in text and {'section', 'h2'} <= {t for t, _ in page.tags}

@@ -9,7 +9,7 @@ from pathlib import Path
 import yaml
 
 from swingfree_core.parameter_specs import defaults_of
-from swingfree_ros import planner_node, sim_vehicle
+from swingfree_ros import crazyflie_bridge, planner_node, px4_bridge, sim_vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 # rosdep key of each runtime requirement; the ROS wheels stand for ROS packages.
@@ -19,7 +19,10 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'pyyaml': 'python3
           'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm'}
 ROS_WHEELS = {'ros-jazzy-rclpy': {'rclpy', 'rcl_interfaces', 'builtin_interfaces'},
               'ros-jazzy-common-interfaces': {'std_msgs', 'geometry_msgs', 'nav_msgs',
-                                              'trajectory_msgs', 'sensor_msgs'}}
+                                              'trajectory_msgs', 'sensor_msgs',
+                                              'visualization_msgs'}}
+# Imported only by the bridges, from the user's workspace: in package.xml, not in requirements.
+BRIDGE_MESSAGES = {'px4_msgs', 'crazyflie_interfaces'}
 
 
 def runtime_requirements() -> dict[str, str]:
@@ -52,7 +55,7 @@ def test_every_requirement_is_pinned_and_setup_py_lists_the_runtime_ones():
 def test_package_xml_declares_every_runtime_dependency():
     root = ET.parse(ROOT / 'package.xml').getroot()
     declared = {e.text for e in root.iter('exec_depend')}
-    expected = set()
+    expected = set(BRIDGE_MESSAGES)
     for name in runtime_requirements():
         expected |= ROS_WHEELS.get(name) or {ROSDEP[name]}
     assert declared == expected
@@ -84,3 +87,21 @@ def test_sim_vehicle_yaml_holds_the_declared_defaults():
     doc = yaml.safe_load((ROOT / 'params/sim_vehicle.yaml').read_text())
     assert doc['swingfree_sim_vehicle']['ros__parameters'] == \
         _declared_defaults(sim_vehicle.PARAMETERS)
+
+
+def _same(a, b) -> bool:
+    """Equal, with NaN equal to NaN (a parameter whose NaN has a meaning)."""
+    if isinstance(a, float) and isinstance(b, float) and a != a and b != b:
+        return True
+    return a == b
+
+
+def test_bridge_yaml_files_hold_the_declared_defaults():
+    for module, node, name in ((px4_bridge, 'swingfree_px4_bridge', 'px4_bridge'),
+                               (crazyflie_bridge, 'swingfree_crazyflie_bridge',
+                                'crazyflie_bridge')):
+        doc = yaml.safe_load((ROOT / f'params/{name}.yaml').read_text())
+        shipped = doc[node]['ros__parameters']
+        declared = _declared_defaults(module.PARAMETERS)
+        assert set(shipped) == set(declared), name
+        assert all(_same(shipped[k], declared[k]) for k in declared), name

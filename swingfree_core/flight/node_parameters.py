@@ -64,6 +64,9 @@ PLANNER_PARAMETERS = {
     'cable_tolerance': Param(0.4, 'refuse to plan when the mocap vehicle-load distance '
                                    'differs from cable_length by more than this fraction',
                              minimum=0.01, maximum=1.0),
+    'marker_rate_hz': Param(20.0, 'rate of the markers topic (vehicle, cable, load, predicted '
+                                  'load path) for Foxglove or RViz; 0: none [Hz]', minimum=0.0,
+                            maximum=100.0),
     'max_setpoint_speed': Param(4.0, 'plans faster than this are refused, and no setpoint moves '
                                      'more than this / rate_hz from the last one [m/s]',
                                 minimum=0.05, maximum=50.0),
