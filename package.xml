@@ -27,6 +27,8 @@
   <exec_depend>python3-mcap-ros2-support</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
+  <!-- sim_vehicle's physics:=mujoco -->
+  <exec_depend>python3-mujoco</exec_depend>
 
   <!-- Only px4_bridge and crazyflie_bridge import these, when they start; they come from the
        user's workspace (PX4/px4_msgs, IMRCLab/crazyswarm2), not from a package registry. -->

@@ -21,6 +21,7 @@ swingfree_planner:
     replan_lead: 0.1          # s, a new plan takes over this long after its request
     execution: closed_loop    # or open_loop: the plan flown as computed (the paper's)
     swing_limit: 30.0         # deg, closed loop: a larger measured swing aborts to a hold
+    swing_feedback_gain: 0.05 # closed loop: the share of the measured swing's disagreement with the model taken in each tick
     mocap_noise_std: 0.001    # m, the swing filter's noise floor (it learns the real one)
     cable_tolerance: 0.4      # refuse to plan (abort in flight) when mocap puts the load this fraction off cable_length
     marker_rate_hz: 20.0      # Hz, the markers topic for Foxglove or RViz; 0 = none

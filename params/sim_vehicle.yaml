@@ -3,6 +3,7 @@ swingfree_sim_vehicle:
   ros__parameters:
     initial_position: [-1.0, -1.0, 1.0]   # m
     initial_swing: [0.0, 0.0]             # rad (phi, theta)
+    physics: point                        # or mujoco: rotors, attitude control, a slack-capable cable
     cable_length: 0.62                    # m
     mocap_rate_hz: 100.0
     frame_id: world

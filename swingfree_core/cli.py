@@ -105,6 +105,7 @@ def _add_plan(sub) -> None:
 
 
 def _add_evaluate(sub) -> None:
+    from .evaluation.experiments import ALL_SIMULATORS, SIMULATORS, START_SETS
     from .evaluation.reports import EXPERIMENTS
     p = sub.add_parser('evaluate', help="reproduce the paper's experiments")
     p.add_argument('--experiment', required=True, choices=sorted(EXPERIMENTS))
@@ -114,6 +115,13 @@ def _add_evaluate(sub) -> None:
     p.add_argument('--psi-3d', type=Path, default=_params('psi_3d.yaml'))
     p.add_argument('--psi-2d', type=Path, default=_params('psi_2d.yaml'))
     p.add_argument('--mission', type=Path, default=_params('mission_9.yaml'))
+    p.add_argument('--simulators', nargs='+', choices=ALL_SIMULATORS, default=list(SIMULATORS),
+                   help="table2, baselines: the simulators (default: the paper's three); "
+                        'mujoco is the physics plant')
+    p.add_argument('--start-sets', nargs='+', choices=START_SETS, default=list(START_SETS),
+                   help='table2: the start sets')
+    p.add_argument('--plant', choices=('point', 'mujoco'), default='point',
+                   help='disturbances: the simulated vehicle')
     p.add_argument('--json', action='store_true')
 
 
@@ -228,7 +236,7 @@ def _cmd_evaluate(args) -> int:
     from tqdm import tqdm
 
     from .evaluation.reports import EXPERIMENTS, run_experiment
-    with tqdm(total=EXPERIMENTS[args.experiment][1], desc=args.experiment, unit='part',
+    with tqdm(total=EXPERIMENTS[args.experiment][1](args), desc=args.experiment, unit='part',
               disable=args.json or None) as bar:
         result = run_experiment(args.experiment, args, args.out, progress=bar.update)
     if args.json:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 __all__ = ['CABLE_LENGTH_M', 'GRAVITY_M_S2', 'TAU_S', 'MAX_DURATION_S', 'ARRIVAL_RADIUS_M',
            'ARRIVAL_SPEED_M_S', 'ARRIVAL_SWING_DEG', 'ACTION_LIMIT_M_S2', 'ACTION_STEP_M_S2',
-           'HOLD_S', 'FRAME_ID']
+           'HOLD_S', 'FRAME_ID', 'SWING_FEEDBACK_GAIN']
 
 #: The experiments' cable: attachment point to load centre [m] (a 45 g load on 0.62 m).
 CABLE_LENGTH_M = 0.62
@@ -28,3 +28,8 @@ ACTION_STEP_M_S2 = 0.05
 HOLD_S = 3.0
 #: Default world frame of goals, poses and setpoints.
 FRAME_ID = 'world'
+# The closed loop's trust in each swing measurement against the model's prediction (a fixed
+# observer gain per 50 Hz tick). 1 takes every measurement as it is: that limit-cycles on a
+# vehicle with attitude lag (the MuJoCo plant, docs/results.md); 0.05 corrects the prediction
+# with a time constant of about 0.4 s and was robust on both plants.
+SWING_FEEDBACK_GAIN = 0.05

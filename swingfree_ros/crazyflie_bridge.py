@@ -66,7 +66,9 @@ class CrazyflieBridge(SetpointBridge):
         self._notify_stop()
 
     def _notify_stop(self) -> None:
-        if not self.stop_client.service_is_ready():
+        # Called from the watchdog (nothing else to send by then) or at shutdown: waiting a
+        # moment for discovery costs nothing, and a server found late is still told.
+        if not self.stop_client.wait_for_service(timeout_sec=1.0):
             self.get_logger().warn(f'{self.stop_client.srv_name} is not available: the '
                                    'Crazyflie falls back on its own timeouts')
             return

@@ -101,7 +101,7 @@ class PlannerNode(Node):
         self.feedback = SwingFeedback(self.planner, self.geofence,
                                       self.execution == 'closed_loop', p['swing_limit'],
                                       self.cable_tolerance, p['mocap_noise_std'],
-                                      self.step_limit.max_speed)
+                                      self.step_limit.max_speed, p['swing_feedback_gain'])
         self.lock = threading.Lock()
         self.rejected_frames = self.rejected_bounds = 0  # poses refused: frame, geofence
         self.mocap_margin = float(p['mocap_margin'])

@@ -23,6 +23,7 @@ from swingfree_core.dynamics.state import LoadParams
 from swingfree_core.dynamics.vehicle import TrackingGains, TrackingVehicle
 from swingfree_core.errors import SwingfreeError
 from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
+from swingfree_core.plants.mujoco_vehicle import MujocoVehicle
 
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
@@ -41,9 +42,14 @@ class SimVehicleNode(Node):
         super().__init__('swingfree_sim_vehicle', **kwargs)
         p = declare_parameters(self, PARAMETERS)
         self.frame_id = p['frame_id']
-        gains = TrackingGains(kp=p['kp'], kd=p['kd'], lag=p['lag'], max_accel=p['max_accel'])
-        self.vehicle = TrackingVehicle(p['initial_position'], p['initial_swing'],
-                                       LoadParams(cable_length=p['cable_length']), gains)
+        load = LoadParams(cable_length=p['cable_length'])
+        if p['physics'] == 'mujoco':
+            self.vehicle = MujocoVehicle(p['initial_position'], p['initial_swing'], load)
+        else:
+            gains = TrackingGains(kp=p['kp'], kd=p['kd'], lag=p['lag'],
+                                  max_accel=p['max_accel'])
+            self.vehicle = TrackingVehicle(p['initial_position'], p['initial_swing'], load,
+                                           gains)
         self.mocap = MocapChannel(p['noise_std'], p['latency'], p['dropout'], p['seed'])
         self.vehicle_pub = self.create_publisher(PoseStamped, 'vehicle/pose',
                                                  qos_profile_sensor_data)
@@ -63,8 +69,9 @@ class SimVehicleNode(Node):
         # costs more in rclpy's executor than in the simulation itself.
         self.loop = FixedRateLoop(1.0 / p['mocap_rate_hz'], self._on_tick, 'mocap')
         self.loop.start()
-        self.get_logger().info(f"simulated vehicle at {p['initial_position']}, "
-                               f"cable {p['cable_length']} m, mocap {p['mocap_rate_hz']} Hz")
+        self.get_logger().info(f"simulated vehicle ({p['physics']} physics) at "
+                               f"{p['initial_position']}, cable {p['cable_length']} m, mocap "
+                               f"{p['mocap_rate_hz']} Hz")
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -114,18 +121,24 @@ class SimVehicleNode(Node):
             self.vehicle.advance(dt)
             self.last_time = now
             self.mocap.capture(now, self.vehicle.vehicle_position, self.vehicle.load_position)
+            # A real mocap sees the vehicle's attitude too (the point plant has none).
+            attitude = getattr(self.vehicle, 'attitude', None)
         for stamp, vehicle, load in self.mocap.deliver(now):
-            self.vehicle_pub.publish(self._pose(stamp, vehicle))
+            self.vehicle_pub.publish(self._pose(stamp, vehicle, attitude))
             self.load_pub.publish(self._pose(stamp, load))
             self.published += 1
 
-    def _pose(self, stamp: float, position: np.ndarray) -> PoseStamped:
+    def _pose(self, stamp: float, position: np.ndarray, attitude=None) -> PoseStamped:
         msg = PoseStamped()
         msg.header.frame_id = self.frame_id
         msg.header.stamp = seconds_to_stamp(stamp)
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v)
                                                                           for v in position)
-        msg.pose.orientation.w = 1.0
+        o = msg.pose.orientation
+        if attitude is None:
+            o.w = 1.0
+        else:
+            o.x, o.y, o.z, o.w = (float(c) for c in attitude)
         return msg
 
     def destroy_node(self) -> None:

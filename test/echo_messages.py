@@ -9,13 +9,16 @@ from the start.
 
 import importlib
 import json
+import queue
 import signal
 import sys
+import threading
 import time
 
 import numpy as np
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 
 
 def to_plain(msg):
@@ -33,21 +36,37 @@ def main(argv: list[str]) -> int:
     node = rclpy.create_node('echo_messages')
     # Best effort receives from reliable and best-effort publishers alike.
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+    # The callback only stamps and queues the serialized message; decoding and printing happen
+    # on another thread, so that a slow print never delays the next receipt's stamp.
+    pending: queue.SimpleQueue = queue.SimpleQueue()
     for type_name, topic in zip(argv[0::2], argv[1::2]):
         package, _, name = type_name.split('/')
         cls = getattr(importlib.import_module(f'{package}.msg'), name)
 
-        def callback(msg, topic=topic):
-            print(json.dumps({'topic': topic, 't': time.monotonic(), 'msg': to_plain(msg)}),
-                  flush=True)
+        def callback(data, topic=topic, cls=cls):
+            pending.put((topic, time.monotonic(), data, cls))
 
-        node.create_subscription(cls, topic, callback, qos)
+        node.create_subscription(cls, topic, callback, qos, raw=True)
+
+    def printer():
+        while True:
+            item = pending.get()
+            if item is None:
+                return
+            topic, t, data, cls = item
+            msg = to_plain(deserialize_message(data, cls))
+            print(json.dumps({'topic': topic, 't': t, 'msg': msg}), flush=True)
+
+    printing = threading.Thread(target=printer, daemon=True)
+    printing.start()
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
     print(json.dumps({'ready': True}), flush=True)
     while not stop:
         rclpy.spin_once(node, timeout_sec=0.05)
+    pending.put(None)
+    printing.join(timeout=10)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

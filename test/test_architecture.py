@@ -20,7 +20,8 @@ CORE = ROOT / 'swingfree_core'
 # from its own part. `logs` and `dynamics` are independent of each other.
 LAYERS = {'errors': 0, 'defaults': 0, 'resources': 0.5, 'parameter_specs': 0.5, 'yaml_io': 0.5,
           '__init__': 0,
-          'logs': 1, 'dynamics': 1, 'bridges': 1, 'planning': 2, 'flight': 3, 'evaluation': 4,
+          'logs': 1, 'dynamics': 1, 'bridges': 1, 'planning': 2, 'plants': 2, 'flight': 3,
+          'evaluation': 4,
           'cli': 5, '__main__': 6}
 INDEPENDENT = {('logs', 'dynamics'), ('dynamics', 'logs')}
 

@@ -186,3 +186,51 @@ def test_the_closed_loop_aborts_to_a_hold_over_dds(ros, tmp_path, params, knock,
         probe.destroy_node()
         sim.stop()
         planner.stop()
+
+
+def test_on_the_mujoco_plant_knock_and_wind_are_answered_and_mocap_sees_the_tilt(ros,
+                                                                                tmp_path):
+    ns = '/mjc'
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': HOME, 'physics': 'mujoco'},
+                      tmp_path / 'sim.log')
+    planner = NodeProcess('planner_node', ns, {}, tmp_path / 'planner.log')
+    probe = Probe(ns)
+    knocker = probe.create_publisher(Vector3, 'disturbance/knock', 10)
+    blower = probe.create_publisher(Vector3, 'disturbance/wind', 10)
+    attitudes = []  # (stamp, (x, y, z, w)) of the vehicle poses
+    probe.create_subscription(PoseStamped, 'vehicle/pose', lambda m: attitudes.append((
+        m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
+        (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
+         m.pose.orientation.w))), qos_profile_sensor_data)
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load, 20.0), \
+            sim.output()
+        assert len(probe.request(GOAL).poses) > 0
+        assert probe.spin_until(lambda: probe.events('flying'), 5.0)
+        flying = probe.events('flying')[0]
+        start, duration = flying['plan_start'], flying['plan_duration']
+        probe.spin_until(lambda: probe.vehicle[-1][0] > start + 2.0, 10.0)
+        knocker.publish(Vector3(x=0.0, y=0.35, z=0.0))
+        assert probe.spin_until(lambda: probe.vehicle[-1][0] > start + duration + 6.0, 30.0)
+        residual = float(np.max(measured_swing(probe, start + duration + 3.0,
+                                               start + duration + 6.0)))
+        # A steady wind at the goal: the load settles at atan(w / g) from the vertical.
+        blower.publish(Vector3(x=1.0, y=0.0, z=0.0))
+        t_wind = probe.vehicle[-1][0]
+        assert probe.spin_until(lambda: probe.vehicle[-1][0] > t_wind + 9.0, 20.0)
+        tilt = float(np.mean(measured_swing(probe, t_wind + 6.0, t_wind + 9.0)))
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        code = planner.stop()
+    assert code == 0 and 'Traceback' not in planner.output(), planner.output()
+    assert 'mujoco physics' in sim.output()
+    assert residual < 0.5, residual
+    assert abs(tilt - math.degrees(math.atan2(1.0, 9.81))) < 1.0, tilt
+    q = np.array([a for _, a in attitudes])
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-6)
+    vehicle_tilt = np.degrees(2 * np.arcsin(np.clip(np.hypot(q[:, 0], q[:, 1]), 0, 1)))
+    in_flight = np.array([start + 0.5 <= t <= start + duration - 0.5 for t, _ in attitudes])
+    assert vehicle_tilt[in_flight].max() > 5.0      # it tilts to accelerate
+    before = np.array([t < start for t, _ in attitudes])
+    assert before.sum() > 20 and vehicle_tilt[before].max() < 1.0  # level before the plan

@@ -17,8 +17,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..errors import SwingfreeError
 from .frames import finite_vector, yaw_quaternion
 
@@ -42,10 +40,10 @@ class FullStateFields:
 
 def _packable(name: str, value) -> tuple[float, float, float]:
     v = finite_vector(name, value)
-    if np.any(np.abs(v) > PACKET_LIMIT):
-        raise SwingfreeError(f'setpoint {name} {np.round(v, 3).tolist()} exceeds the '
+    if max(abs(v[0]), abs(v[1]), abs(v[2])) > PACKET_LIMIT:
+        raise SwingfreeError(f'setpoint {name} {[round(c, 3) for c in v]} exceeds the '
                              f'Crazyflie full-state range of +-{PACKET_LIMIT} per axis')
-    return float(v[0]), float(v[1]), float(v[2])
+    return v
 
 
 def full_state(position, velocity, acceleration, stamp: float,

@@ -17,15 +17,16 @@ __all__ = ['enu_to_ned', 'ned_to_enu', 'yaw_enu_to_ned', 'yaw_ned_to_enu', 'wrap
            'yaw_quaternion', 'finite_vector']
 
 
-def finite_vector(name: str, value) -> np.ndarray:
-    """``value`` as 3 finite floats, or :class:`SwingfreeError` naming the setpoint field."""
+def finite_vector(name: str, value) -> tuple[float, float, float]:
+    """``value`` as 3 finite floats, or :class:`SwingfreeError` naming the setpoint field.
+    Plain floats: this runs for every setpoint a bridge forwards."""
     try:
-        v = np.asarray(value, float)
+        x, y, z = (float(c) for c in value)
     except (TypeError, ValueError):
-        v = np.full(0, np.nan)
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        x = y = z = math.nan
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise SwingfreeError(f'setpoint {name} must be 3 finite numbers, got {value!r}')
-    return v
+    return x, y, z
 
 
 def enu_to_ned(v) -> np.ndarray:

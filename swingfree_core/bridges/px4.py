@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import SwingfreeError
-from .frames import enu_to_ned, finite_vector, yaw_enu_to_ned
+from .frames import finite_vector, yaw_enu_to_ned
 
 __all__ = ['Px4TrajectorySetpoint', 'trajectory_setpoint', 'offboard_control_mode',
            'microseconds']
@@ -48,8 +48,9 @@ def microseconds(t: float) -> int:
 
 
 def _vector(name: str, value) -> tuple[float, float, float]:
-    x, y, z = enu_to_ned(finite_vector(name, value))
-    return float(x), float(y), float(z)
+    """ENU to NED (see :func:`~.frames.enu_to_ned`), on plain floats."""
+    x, y, z = finite_vector(name, value)
+    return y, x, -z
 
 
 def trajectory_setpoint(position, velocity, acceleration, stamp: float,

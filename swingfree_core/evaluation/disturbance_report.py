@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +19,8 @@ from .flight_sim import fly_waypoints
 __all__ = ['disturbance_report', 'JOBS']
 
 JOBS = len(CASES) * (2 * len(COMPARED) + len(EVIDENCE))
+PLANTS = {'point': 'tracking vehicle (PD + lag + rigid pendulum)',
+          'mujoco': 'MuJoCo quadrotor (rotors, cascaded control, slack-capable cable)'}
 NAMES = {'open_loop': 'open loop', 'closed_loop': 'closed loop', 'dp': 'DP/LQR feedback',
          'closed_loop_measured': 'closed loop, measured p and v',
          'closed_loop_window': 'closed loop, least-squares estimator'}
@@ -68,33 +71,33 @@ def _plot_residuals(path: Path, rows: list[dict]) -> None:
     _save(fig, path, rect=(0, 0.05, 1, 1))
 
 
-def _plot_knock(path: Path, psi) -> None:
+def _plot_knock(path: Path, psi, plant: str) -> None:
     from .plots import _pyplot, _save
     plt = _pyplot()
     planner = GreedyPlanner(ValueFunction(np.asarray(psi, float)), FINE_GRID,
                             PaperModel(LoadParams()))
     fig, ax = plt.subplots(figsize=(9, 4))
     for m in COMPARED:
-        (seg,) = fly_waypoints(planner, SINGLE[0], SINGLE[1], m, CASES['knock 40 deg/s at 3 s'],
-                               keep_series=True)
+        case = replace(CASES['knock 40 deg/s at 3 s'], plant=plant)
+        (seg,) = fly_waypoints(planner, SINGLE[0], SINGLE[1], m, case, keep_series=True)
         ax.plot(seg.series['t'], seg.series['swing_deg'], label=NAMES[m], lw=1.2)
     ax.axvline(3.0, color='k', lw=0.8, ls=':')
     ax.text(3.05, ax.get_ylim()[1] * 0.92, 'knock, 40 deg/s')
     ax.set_xlabel('time [s]')
     ax.set_ylabel('true swing |eta| [deg]')
-    ax.set_title('(-2,-2,1) to (0,0,1) on the tracking vehicle, knocked at 3 s')
+    ax.set_title(f'(-2,-2,1) to (0,0,1) on the {PLANTS[plant]}, knocked at 3 s')
     ax.legend()
     _save(fig, path)
 
 
 def disturbance_report(psi, mission, start, out: Path, workers: int = 2,
-                       progress=None) -> dict:
-    rows = run_all(psi, mission, start, workers=workers, progress=progress)
+                       progress=None, plant: str = 'point') -> dict:
+    rows = run_all(psi, mission, start, workers=workers, progress=progress, plant=plant)
     (out / 'disturbances.json').write_text(json.dumps(rows, indent=1))
     _plot_residuals(out / 'disturbances.png', rows)
-    _plot_knock(out / 'disturbances_knock.png', psi)
-    lines = ['# Disturbances: open loop, closed loop, DP/LQR feedback', '',
-             'Tracking vehicle (PD + lag + rigid pendulum), mocap at 100 Hz, mean psi_3d. '
+    _plot_knock(out / 'disturbances_knock.png', psi, plant)
+    lines = [f'# Disturbances on the {PLANTS[plant]}: open loop, closed loop, DP/LQR feedback',
+             '', f'{PLANTS[plant].capitalize()}, mocap at 100 Hz, mean psi_3d. '
              'Each cell: max swing [deg] / **residual swing** [deg] (largest 3-6 s after '
              'arrival) / arrival time [s] / final distance [m]; `-`: never arrived (slow '
              'and within the radius) or no 3-6 s window.', '',

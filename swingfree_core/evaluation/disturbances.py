@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from multiprocessing import get_context
 
 import numpy as np
@@ -63,14 +64,14 @@ def _row(segments, method: str, case: str, scenario: str) -> dict:
 
 
 def run_case(psi, case: str, method: str, scenario: str, mission=None, start=None,
-             cable_length: float = 0.62) -> dict:
+             cable_length: float = 0.62, plant: str = 'point') -> dict:
     """One row of the table: ``scenario`` is 'single' or 'mission' (worst over its
-    segments; arrival time summed)."""
+    segments; arrival time summed); ``plant``: the simulated vehicle."""
     load = LoadParams(cable_length=cable_length)
     planner = GreedyPlanner(ValueFunction(np.asarray(psi, float)), FINE_GRID, PaperModel(load))
     begin, goals = SINGLE if scenario == 'single' else (start, mission)
-    segments = fly_waypoints(planner, begin, goals, method, CASES[case])
-    return _row(segments, method, case, scenario)
+    segments = fly_waypoints(planner, begin, goals, method, replace(CASES[case], plant=plant))
+    return {**_row(segments, method, case, scenario), 'plant': plant}
 
 
 def _run_one(job):
@@ -78,13 +79,13 @@ def _run_one(job):
 
 
 def run_all(psi, mission, start, cases=None, methods=COMPARED, evidence=EVIDENCE,
-            workers: int = 2, progress=None) -> list[dict]:
+            workers: int = 2, progress=None, plant: str = 'point') -> list[dict]:
     """Every case with every method, on the single flight and the mission, in worker
     processes (spawned: the parent may hold threads)."""
     cases = list(cases or CASES)
-    jobs: list[tuple] = [(psi, c, m, 'single', None, None) for c in cases
+    jobs: list[tuple] = [(psi, c, m, 'single', None, None, 0.62, plant) for c in cases
                          for m in methods + evidence]
-    jobs += [(psi, c, m, 'mission', np.asarray(mission).tolist(), list(start))
+    jobs += [(psi, c, m, 'mission', np.asarray(mission).tolist(), list(start), 0.62, plant)
              for c in cases for m in methods]
     rows = []
     if workers <= 1:

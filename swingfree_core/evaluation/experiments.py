@@ -24,11 +24,23 @@ from ..planning.summary import TrajectorySummary
 from ..planning.value import PsiBatch, ValueFunction
 from .baselines import ACCEL_LIMIT, cubic, dp_lqr, execute, shaped, zv_shaper, zvd_shaper
 
-__all__ = ['START_SETS', 'SIMULATORS', 'HOLD_S', 'hold', 'table2', 'summarize',
+__all__ = ['START_SETS', 'SIMULATORS', 'ALL_SIMULATORS', 'make_simulator', 'HOLD_S', 'hold',
+           'table2', 'summarize',
            'compare_baselines', 'trajectories', 'mission']
 
 START_SETS = ('(-2,-2,1)', '(-20,-20,15)', '[4,5]^3', '[-1,1]^3')
-SIMULATORS = SIMULATOR_NAMES
+SIMULATORS = SIMULATOR_NAMES  # the paper's (the defaults of every experiment)
+ALL_SIMULATORS = SIMULATORS + ('mujoco',)  # and the physics plant
+
+
+def make_simulator(name: str, load: LoadParams = LoadParams(), seed: int | None = 0
+                   ) -> Dynamics:
+    """A simulator by name: the models of :func:`make_model`, or ``mujoco`` (the MuJoCo
+    quadrotor flown through the 50 Hz setpoint interface, :mod:`..plants.mujoco_model`)."""
+    if name == 'mujoco':
+        from ..plants.mujoco_model import MujocoModel
+        return MujocoModel(load)
+    return make_model(name, load, seed)
 HOLD_KP, HOLD_KD = 12.0, 7.0
 
 
@@ -88,7 +100,7 @@ def table2(psi_trials: np.ndarray, seed: int = 0, load: LoadParams = LoadParams(
     for i, start_set in enumerate(start_sets):
         starts = start_states(start_set, n, np.random.default_rng([seed, i]))
         for j, sim_name in enumerate(simulators):
-            sim = make_model(sim_name, load, seed=seed * 1000 + 10 * i + j)
+            sim = make_simulator(sim_name, load, seed=seed * 1000 + 10 * i + j)
             result = rollout(planner, sim, starts, MAX_DURATION_S, arrival)
             final = result.final_states()
             held = hold(sim, final)
@@ -125,7 +137,7 @@ class MethodRun:
 def compare_baselines(psi, start: np.ndarray, simulator_name: str = 'paper',
                       load: LoadParams = LoadParams(), seed: int = 0) -> list[MethodRun]:
     """The learned trajectory from ``start`` and cubic, DP, ZV and ZVD of the same duration."""
-    sim = make_model(simulator_name, load, seed)
+    sim = make_simulator(simulator_name, load, seed)
     arrival = ArrivalRule.for_load(load)
     planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
     result = rollout(planner, sim, start[None], MAX_DURATION_S, arrival)
@@ -156,7 +168,7 @@ def mission(psi, waypoints: np.ndarray, start_position, simulator_name: str = 'p
             load: LoadParams = LoadParams(), seed: int = 0) -> list[dict]:
     """Fly the segments in turn, each from the previous segment's end state (swing
     included); per-segment metrics plus the segment's states in the world frame."""
-    sim = make_model(simulator_name, load, seed)
+    sim = make_simulator(simulator_name, load, seed)
     arrival = ArrivalRule.for_load(load)
     planner = GreedyPlanner(ValueFunction(psi), FINE_GRID, PaperModel(load))
     state = make_state(start_position)

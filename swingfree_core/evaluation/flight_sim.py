@@ -2,7 +2,8 @@
 
 One tick every ``tau`` (50 Hz): the mocap captures delivered by then go to the estimator, the
 flight method chooses a setpoint, and the vehicle (:class:`TrackingVehicle`: PD tracking,
-lag, rigid pendulum) moves until the next tick while the mocap captures it at its own rate.
+lag, rigid pendulum; or the MuJoCo quadrotor with ``plant='mujoco'``) moves until the next
+tick while the mocap captures it at its own rate.
 Disturbances: another cable than planned, initial swing, a knock, wind (steady or gusty),
 mocap latency, noise and dropouts.
 
@@ -28,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from ..defaults import HOLD_S
+from ..defaults import HOLD_S, SWING_FEEDBACK_GAIN
 from ..dynamics.estimation import MocapStateEstimator
 from ..dynamics.kalman import KalmanSettings, SwingKalmanFilter
 from ..dynamics.mocap import MocapChannel
@@ -39,6 +40,7 @@ from ..flight.closed_loop import ClosedLoopPolicy
 from ..flight.plan import plan_flight
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
+from ..plants.mujoco_vehicle import MujocoVehicle
 from .baselines import dp_lqr, linearize
 
 __all__ = ['Disturbances', 'SegmentResult', 'fly_waypoints', 'METHODS']
@@ -61,6 +63,7 @@ class Disturbances:
     dropout: float = 0.0
     mocap_rate_hz: float = 100.0
     seed: int = 0
+    plant: str = 'point'                 # or 'mujoco': rotors, attitude control, slack cable
 
 
 @dataclass
@@ -91,8 +94,12 @@ class _Flight:
         self.model = planner.model
         self.tau = self.model.tau
         load = LoadParams(cable_length=dist.cable_length)
-        self.vehicle = TrackingVehicle(position=start, swing=np.radians(dist.initial_swing_deg),
-                                       load=load)
+        swing = np.radians(dist.initial_swing_deg)
+        self.vehicle: TrackingVehicle | MujocoVehicle
+        if dist.plant == 'mujoco':
+            self.vehicle = MujocoVehicle(position=start, swing=swing, load=load)
+        else:
+            self.vehicle = TrackingVehicle(position=start, swing=swing, load=load)
         self.mocap = MocapChannel(dist.noise_std, dist.latency, dist.dropout, dist.seed)
         noise = max(dist.noise_std, 2e-4)
         self.kf = SwingKalmanFilter(self.model.load.cable_length,
@@ -178,11 +185,12 @@ def _segment_figures(times, states, goal, t_start, t_arrival, cable) -> SegmentR
 def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'closed_loop',
                   disturbances: Disturbances = Disturbances(), max_duration: float = 15.0,
                   hold_s: float = 2 * HOLD_S, kalman: KalmanSettings | None = None,
-                  keep_series: bool = False, feed_commands: bool = True
-                  ) -> list[SegmentResult]:
+                  keep_series: bool = False, feed_commands: bool = True,
+                  feedback_gain: float = SWING_FEEDBACK_GAIN) -> list[SegmentResult]:
     """Fly ``waypoints`` in turn from ``start``, each followed by ``hold_s`` seconds at the
     goal, with ``method`` (one of :data:`METHODS`); one :class:`SegmentResult` each.
-    ``feed_commands``: the filter takes the commanded accelerations too."""
+    ``feed_commands``: the filter takes the commanded accelerations too; ``feedback_gain``:
+    the closed loop's observer gain on the measured swing."""
     if method not in METHODS:
         raise ValueError(f'method must be one of {METHODS}, got {method!r}')
     f = _Flight(planner, start, disturbances, method, kalman)
@@ -201,7 +209,8 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
         ref_p, ref_v = f.reference
         s0 = np.concatenate([ref_p, ref_v, swing0])
         plan = plan_flight(planner, s0, goal, max_duration, arrival)
-        policy = ClosedLoopPolicy(planner, goal, ref_p, ref_v, arrival, t0=t_start)
+        policy = ClosedLoopPolicy(planner, goal, ref_p, ref_v, arrival, t0=t_start,
+                                  feedback_gain=feedback_gain)
         gains = dp_lqr(plan.duration, paper).gains if method == 'dp' else []  # type: ignore
         times, states = [], []
         # Until ``hold_s`` after the later of the plan's end and the true arrival (within

@@ -16,7 +16,7 @@ from ..dynamics.state import make_state
 from ..planning.psi_file import load_psi
 from ..yaml_io import load_yaml
 from . import plots
-from .experiments import SIMULATORS, START_SETS, compare_baselines, mission, table2, trajectories
+from .experiments import compare_baselines, mission, table2, trajectories
 
 __all__ = ['EXPERIMENTS', 'run_experiment']
 
@@ -34,7 +34,8 @@ def _table2(args, out: Path, progress) -> dict:
     psi = load_psi(args.psi_3d)['trials']
     if args.trials:
         psi = psi[:args.trials]
-    rows = table2(psi, seed=args.seed, progress=progress)
+    rows = table2(psi, seed=args.seed, start_sets=args.start_sets, simulators=args.simulators,
+                  progress=progress)
     lines = [f'# Table II: {len(psi)} learned psi per row (params/psi_3d.yaml), '
              f'fine 121^3 action set, 50 Hz, 15 s, seed {args.seed}', '',
              '| start | simulator | reached % | arrival time [s] | final distance [m] | '
@@ -68,7 +69,7 @@ def _baselines(args, out: Path, progress) -> dict:
     result: dict = {'tables': {}, 'files': []}
     lines = ['# Baselines from (-2,-2,1): learned (mean psi_3d) vs cubic, DP, ZV, ZVD of the '
              'same duration', '']
-    for sim in SIMULATORS:
+    for sim in args.simulators:
         runs = compare_baselines(psi, start, sim, seed=args.seed)
         metrics, table = _runs_table(runs, 0.02)
         result['tables'][sim] = metrics
@@ -140,18 +141,21 @@ def _disturbances(args, out: Path, progress) -> dict:
     psi = load_psi(args.psi_3d)['mean']
     doc = load_yaml(args.mission, 'mission file')
     return disturbance_report(psi, np.asarray(doc['waypoints'], float),
-                              doc.get('start', [-1.0, -1.0, 1.0]), out, progress=progress)
+                              doc.get('start', [-1.0, -1.0, 1.0]), out, progress=progress,
+                              plant=args.plant)
 
 
-def _disturbance_jobs() -> int:
+def _disturbance_jobs(args) -> int:
     from .disturbance_report import JOBS
     return JOBS
 
 
-EXPERIMENTS = {'table2': (_table2, len(START_SETS) * len(SIMULATORS)),
-               'baselines': (_baselines, len(SIMULATORS)),
-               'trajectories': (_trajectories, 1), 'waypoints': (_waypoints, 1),
-               'disturbances': (_disturbances, _disturbance_jobs())}
+# name: (run, how many parts it reports as done, from the arguments)
+EXPERIMENTS = {'table2': (_table2, lambda a: len(a.start_sets) * len(a.simulators)),
+               'baselines': (_baselines, lambda a: len(a.simulators)),
+               'trajectories': (_trajectories, lambda a: 1),
+               'waypoints': (_waypoints, lambda a: 1),
+               'disturbances': (_disturbances, _disturbance_jobs)}
 
 
 def run_experiment(name: str, args, out: Path, progress=None) -> dict:

@@ -5,7 +5,10 @@ again, from a state made of
 
 * the **reference** position and velocity: what the vehicle was last commanded to be at now
   (the integral of the actions chosen so far, exactly as the planning model moves), and
-* the **measured** swing: the estimator's load angles and rates, predicted to now.
+* the **measured** swing: the estimator's load angles and rates, predicted to now, taken in
+  through a fixed observer gain: the swing the policy uses is the model's prediction from
+  the last tick, corrected by ``feedback_gain`` times its disagreement with the measurement
+  (1: the measurement as it is).
 
 and commands the reference with the action as acceleration feed-forward; the reference moves
 on under that action until the next tick, exactly as the planning model moves. If the load
@@ -19,7 +22,15 @@ controllers on one error, and mocap noise on position and velocity would reach t
 setpoint directly. ``docs/results.md`` compares both (``closed_loop_measured``).
 
 After arrival the same law goes on at the goal: it damps what swing is left instead of
-holding still. World frame ENU, metres, seconds, radians.
+holding still.
+
+Why the gain: the greedy action is close to deadbeat (it would cancel a velocity or swing
+rate within one 20 ms step), so it reacts to every measured wiggle at full strength. On a
+vehicle that must tilt before it accelerates (the MuJoCo plant's attitude loop lags about
+0.1 s) that limit-cycles at about 6 deg; a gain of 0.05 per tick filters what the vehicle
+cannot follow and keeps the slower feedback (``docs/results.md``).
+
+World frame ENU, metres, seconds, radians.
 """
 
 from __future__ import annotations
@@ -28,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
@@ -57,10 +69,12 @@ class ClosedLoopPolicy:
         takes over) [m], [m/s]
     arrival : arrival rule (relative states)
     t0 : time the flight starts [s], for ``time_from_start``
+    feedback_gain : observer gain on the measured swing per tick, in (0, 1]
     """
 
     def __init__(self, planner: GreedyPlanner, goal, position, velocity,
-                 arrival: ArrivalRule, t0: float = 0.0) -> None:
+                 arrival: ArrivalRule, t0: float = 0.0,
+                 feedback_gain: float = SWING_FEEDBACK_GAIN) -> None:
         self.planner = planner
         self.goal = np.asarray(goal, float).copy()
         self.position = np.asarray(position, float).copy()
@@ -73,6 +87,8 @@ class ClosedLoopPolicy:
         self._lower, self._step = planner.grid.lower, planner.grid.step
         self._t_last: float | None = None
         self._action = np.zeros(3)
+        self.feedback_gain = float(feedback_gain)
+        self.used_swing: np.ndarray | None = None  # what the policy used at the last tick
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
         """The state the policy sees: reference relative to the goal, with ``swing`` =
@@ -93,6 +109,11 @@ class ClosedLoopPolicy:
             self.position = self.position + self.velocity * dt + 0.5 * self._action * dt * dt
             self.velocity = self.velocity + self._action * dt
         self._t_last = float(now)
+        swing = np.asarray(swing, float)
+        if self.used_swing is not None and self.feedback_gain < 1.0:
+            predicted = self.model_swing(self.used_swing, self._action)
+            swing = predicted + self.feedback_gain * (swing - predicted)
+        self.used_swing = swing
         state = self.relative_state(swing)
         idx = self.planner.action_index_one(state)
         action = self._lower + self._step * np.asarray(idx, float)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V, load_offset
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
@@ -51,8 +52,10 @@ class ClosedLoopFlight:
 
     def __init__(self, planner: GreedyPlanner, geofence: Geofence | None,
                  swing_limit_deg: float, cable_length: float, cable_tolerance: float,
-                 max_speed: float = math.inf) -> None:
+                 max_speed: float = math.inf,
+                 feedback_gain: float = SWING_FEEDBACK_GAIN) -> None:
         self.planner = planner
+        self.feedback_gain = float(feedback_gain)
         self.geofence = geofence
         self.swing_limit_deg = float(swing_limit_deg)
         self.cable_length = float(cable_length)
@@ -85,8 +88,9 @@ class ClosedLoopFlight:
         if self.policy is None:
             return None
         p = self.policy
-        ghost = ClosedLoopPolicy(self.planner, p.goal, p.position, p.velocity, p.arrival)
-        ghost._t_last, ghost._action = p._t_last, p._action
+        ghost = ClosedLoopPolicy(self.planner, p.goal, p.position, p.velocity, p.arrival,
+                                 feedback_gain=p.feedback_gain)
+        ghost._t_last, ghost._action, ghost.used_swing = p._t_last, p._action, p.used_swing
         s = np.asarray(swing, float)
         t = now
         for _ in range(max(int(round((t_start - now) / ghost.tau)), 0)):
@@ -116,7 +120,8 @@ class ClosedLoopFlight:
             else:
                 return ClosedLoopTick(None)
             self.policy = ClosedLoopPolicy(self.planner, start.goal, position, velocity,
-                                           start.arrival, t0=start.t0)
+                                           start.arrival, t0=start.t0,
+                                           feedback_gain=self.feedback_gain)
             self.plan_id, self._pending = start.plan_id, None
         if self.policy is None:
             return ClosedLoopTick(None)
@@ -155,6 +160,7 @@ class ClosedLoopFlight:
                     return ClosedLoopTick(None, notes, f'closed-loop {body} '
                                           f'{np.round(point, 3).tolist()} would leave the '
                                           'geofence')
-        self._last = (np.asarray(swing, float), sp.acceleration)
+        used = self.policy.used_swing
+        self._last = (used if used is not None else np.asarray(swing, float), sp.acceleration)
         self.ticks += 1
         return ClosedLoopTick(sp, notes)

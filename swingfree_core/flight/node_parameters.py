@@ -59,6 +59,10 @@ PLANNER_PARAMETERS = {
                        'str', choices=('closed_loop', 'open_loop')),
     'swing_limit': Param(30.0, 'closed loop: a measured swing beyond this aborts to a hold [deg]',
                          minimum=1.0, maximum=80.0),
+    'swing_feedback_gain': Param(d.SWING_FEEDBACK_GAIN, 'closed loop: how much of the measured '
+                                 "swing's disagreement with the model's prediction is taken in "
+                                 'each tick; 1: every measurement as it is', minimum=0.001,
+                                 maximum=1.0),
     'mocap_noise_std': Param(0.001, "the swing estimator's mocap position noise per "
                                     'coordinate [m]', minimum=1e-5, maximum=0.05),
     'cable_tolerance': Param(0.4, 'refuse to plan when the mocap vehicle-load distance '
@@ -73,6 +77,10 @@ PLANNER_PARAMETERS = {
 }
 
 SIM_VEHICLE_PARAMETERS = {
+    'physics': Param('point', 'point: a point mass tracking setpoints through a PD law and a '
+                              'lag, load on a rigid rod; mujoco: a quadrotor with rotors, '
+                              'cascaded attitude control and a cable that can go slack', 'str',
+                     choices=('point', 'mujoco')),
     'initial_position': Param([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]',
                               'vec3', minimum=-1e4, maximum=1e4),
     'initial_swing': Param([0.0, 0.0], 'start load angles (phi, theta) [rad]', 'vec2',
@@ -91,12 +99,16 @@ SIM_VEHICLE_PARAMETERS = {
     'gust': Param(0.0, 'amplitude of random gusts on the load (about 0.5 Hz) [m/s^2]',
                   minimum=0.0, maximum=20.0),
     'seed': Param(0, 'random seed of noise and dropouts', 'int', minimum=0, maximum=2**63 - 1),
-    'kp': Param(TrackingGains.kp, 'position gain of the simulated autopilot [1/s^2]',
+    'kp': Param(TrackingGains.kp, 'point physics: position gain of the simulated autopilot '
+                                  '[1/s^2]',
                 minimum=0.0, maximum=1e4),
-    'kd': Param(TrackingGains.kd, 'velocity gain of the simulated autopilot [1/s]',
+    'kd': Param(TrackingGains.kd, 'point physics: velocity gain of the simulated autopilot '
+                                  '[1/s]',
                 minimum=0.0, maximum=1e4),
-    'lag': Param(TrackingGains.lag, 'first-order lag of the achieved acceleration [s]',
+    'lag': Param(TrackingGains.lag, 'point physics: first-order lag of the achieved '
+                                    'acceleration [s]',
                  minimum=0.0, maximum=10.0),
-    'max_accel': Param(TrackingGains.max_accel, 'per-axis limit of the commanded acceleration '
-                                                '[m/s^2]', minimum=0.01, maximum=100.0),
+    'max_accel': Param(TrackingGains.max_accel, 'point physics: per-axis limit of the '
+                                                'commanded acceleration [m/s^2]',
+                       minimum=0.01, maximum=100.0),
 }

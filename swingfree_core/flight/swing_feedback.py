@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.kalman import KalmanSettings, SwingKalmanFilter
 from ..planning.greedy import GreedyPlanner
 from .closed_loop_flight import ClosedLoopFlight
@@ -39,11 +40,12 @@ class SwingFeedback:
 
     def __init__(self, planner: GreedyPlanner, geofence: Geofence, closed_loop: bool,
                  swing_limit_deg: float, cable_tolerance: float, noise_std: float,
-                 max_speed: float) -> None:
+                 max_speed: float, feedback_gain: float = SWING_FEEDBACK_GAIN) -> None:
         cable = planner.model.load.cable_length
         self.filter = SwingKalmanFilter(cable, KalmanSettings(position_std=noise_std))
         self.flight = ClosedLoopFlight(planner, geofence, swing_limit_deg, cable,
-                                       cable_tolerance, max_speed) if closed_loop else None
+                                       cable_tolerance, max_speed,
+                                       feedback_gain) if closed_loop else None
         self._backlog: deque = deque(maxlen=10000)
         # Faster mocap is averaged over this long before the filter takes it: 1000 Hz costs
         # about what 200 Hz does, with the noise of the average.

@@ -1,0 +1,112 @@
+"""Cost of turning one setpoint into the autopilot's message, side by side with what the
+planner pays to build its own setpoint message each tick (``make_setpoint``).
+
+Per setpoint, medians and 99th percentiles in microseconds over --n calls of each, the kinds
+interleaved so that the machine's noise falls on all alike:
+
+* ``px4_fields``: :func:`trajectory_setpoint` + :func:`offboard_control_mode` (pure core);
+* ``px4_message``: the same, plus building the px4_msgs messages (what ``px4_bridge`` does);
+* ``crazyflie_fields`` / ``crazyflie_message``: :func:`full_state`, then the FullState message;
+* ``planner_setpoint``: ``make_setpoint``, the planner's MultiDOFJointTrajectory.
+
+The message packages come from the user's workspace if sourced, else the test stand-ins are
+built with colcon first (test/interfaces), and the run happens in a child process that can
+load them.
+
+    python bench/bridge_conversion.py [--n 20000]
+"""
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def measure(n: int) -> dict:
+    from crazyflie_interfaces.msg import FullState
+    from px4_msgs.msg import OffboardControlMode, TrajectorySetpoint
+
+    from swingfree_core.bridges.crazyflie import full_state
+    from swingfree_core.bridges.px4 import offboard_control_mode, trajectory_setpoint
+    from swingfree_ros.conversions import make_setpoint, seconds_to_stamp
+
+    def px4_fields(p, v, a, t):
+        trajectory_setpoint(p, v, a, t, math.nan)
+        offboard_control_mode(t)
+
+    def px4_message(p, v, a, t):
+        sp = trajectory_setpoint(p, v, a, t, math.nan)
+        TrajectorySetpoint(timestamp=sp.timestamp, position=sp.position, velocity=sp.velocity,
+                           acceleration=sp.acceleration, jerk=sp.jerk, yaw=sp.yaw,
+                           yawspeed=sp.yawspeed)
+        OffboardControlMode(**offboard_control_mode(t))
+
+    def crazyflie_fields(p, v, a, t):
+        full_state(p, v, a, t, 0.5)
+
+    def crazyflie_message(p, v, a, t):  # as CrazyflieBridge.send builds it
+        fs = full_state(p, v, a, t, 0.5)
+        msg = FullState()
+        msg.header.stamp = seconds_to_stamp(fs.stamp)
+        msg.header.frame_id = 'world'
+        pose, twist = msg.pose, msg.twist
+        pose.position.x, pose.position.y, pose.position.z = fs.position
+        o = pose.orientation
+        o.x, o.y, o.z, o.w = fs.orientation
+        twist.linear.x, twist.linear.y, twist.linear.z = fs.velocity
+        twist.angular.x, twist.angular.y, twist.angular.z = fs.angular_velocity
+        msg.acc.x, msg.acc.y, msg.acc.z = fs.acceleration
+
+    def planner_setpoint(p, v, a, t):
+        make_setpoint('world', t, p, v, a, t)
+
+    kinds = {f.__name__: f for f in (px4_fields, px4_message, crazyflie_fields,
+                                     crazyflie_message, planner_setpoint)}
+    rng = np.random.default_rng(0)
+    samples = {name: [] for name in kinds}
+    for k in range(n):
+        p, v, a = rng.normal(0, 1, 3), rng.normal(0, 1, 3), rng.normal(0, 1, 3)
+        t = 1000.0 + 0.02 * k
+        for name, f in kinds.items():
+            start = time.perf_counter()
+            f(p, v, a, t)
+            samples[name].append(time.perf_counter() - start)
+    out = {}
+    for name, s in samples.items():
+        us = np.array(s[n // 10:]) * 1e6  # the first tenth warms up
+        out[name] = {'p50_us': round(float(np.median(us)), 2),
+                     'p99_us': round(float(np.percentile(us, 99)), 2)}
+    base = out['planner_setpoint']['p50_us']
+    for name in out:
+        out[name]['p50_vs_planner_setpoint'] = round(out[name]['p50_us'] / base, 2)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--n', type=int, default=20000)
+    parser.add_argument('--child', action='store_true', help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        print(json.dumps({'n': args.n, 'python': sys.version.split()[0], **measure(args.n)}))
+        return
+    sys.path.insert(0, str(ROOT / 'test'))
+    from interface_workspace import message_environment
+    with tempfile.TemporaryDirectory() as work:
+        env = message_environment(Path(work))
+        subprocess.run([sys.executable, __file__, '--n', str(args.n), '--child'], env=env,
+                       check=True)
+
+
+if __name__ == '__main__':
+    os.environ.setdefault('PYTHONUNBUFFERED', '1')
+    main()
