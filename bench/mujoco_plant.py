@@ -132,7 +132,7 @@ def responses() -> dict:
         target = np.array([0.0, 0.0, 1.0])
         target[axis] += 0.5
         v.command(target, np.zeros(3), np.zeros(3))
-        t, x = run(v, 4.0, lambda s: s.vehicle_position[axis])
+        t, x = run(v, 4.0, lambda s, axis=axis: s.vehicle_position[axis])
         out[f'position_step_{name}'] = {'rise_10_90_s': round(rise(t, x, target[axis]), 3),
                                         'overshoot_pct': round(100 * (x.max() - target[axis])
                                                                / 0.5, 1)}
