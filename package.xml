@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>swingfree_ros</name>
-  <version>0.3.0</version>
+  <version>0.4.0</version>
   <description>Swing-free trajectories for quadrotors carrying a cable-suspended load: a learned
     value function (approximate value iteration) and a greedy planner, with ROS 2 nodes.</description>
   <maintainer email="maintainers@swingfree.invalid">swingfree maintainers</maintainer>

@@ -8,7 +8,7 @@ PACKAGE = 'swingfree_ros'
 
 setup(
     name=PACKAGE,
-    version='0.3.0',
+    version='0.4.0',
     packages=find_packages(include=['swingfree_core', 'swingfree_core.*', 'swingfree_ros',
                                     'swingfree_ros.*']),
     data_files=[

@@ -37,7 +37,8 @@ def measure(n: int) -> dict:
 
     from swingfree_core.bridges.crazyflie import full_state
     from swingfree_core.bridges.px4 import offboard_control_mode, trajectory_setpoint
-    from swingfree_ros.conversions import make_setpoint, seconds_to_stamp
+    from swingfree_ros.conversions import make_setpoint
+    from swingfree_ros.crazyflie_bridge import full_state_message
 
     def px4_fields(p, v, a, t):
         trajectory_setpoint(p, v, a, t, math.nan)
@@ -53,18 +54,8 @@ def measure(n: int) -> dict:
     def crazyflie_fields(p, v, a, t):
         full_state(p, v, a, t, 0.5)
 
-    def crazyflie_message(p, v, a, t):  # as CrazyflieBridge.send builds it
-        fs = full_state(p, v, a, t, 0.5)
-        msg = FullState()
-        msg.header.stamp = seconds_to_stamp(fs.stamp)
-        msg.header.frame_id = 'world'
-        pose, twist = msg.pose, msg.twist
-        pose.position.x, pose.position.y, pose.position.z = fs.position
-        o = pose.orientation
-        o.x, o.y, o.z, o.w = fs.orientation
-        twist.linear.x, twist.linear.y, twist.linear.z = fs.velocity
-        twist.angular.x, twist.angular.y, twist.angular.z = fs.angular_velocity
-        msg.acc.x, msg.acc.y, msg.acc.z = fs.acceleration
+    def crazyflie_message(p, v, a, t):  # what CrazyflieBridge.send does
+        full_state_message(FullState, full_state(p, v, a, t, 0.5), 'world')
 
     def planner_setpoint(p, v, a, t):
         make_setpoint('world', t, p, v, a, t)

@@ -55,10 +55,10 @@ def main() -> None:
         echo = Echo({f'{ns}/setpoint': 'trajectory_msgs/msg/MultiDOFJointTrajectory',
                      f'{prefix}/trajectory_setpoint': 'px4_msgs/msg/TrajectorySetpoint',
                      f'{prefix}/offboard_control_mode': 'px4_msgs/msg/OffboardControlMode'},
-                    env)
+                    env, buffered=True)
         probe = Probe(ns, poses=False)
         try:
-            echo.wait_ready()
+            echo.wait_ready()  # buffered: 'ready' comes at once, the messages when it stops
             assert probe.spin_until(lambda: len(probe.setpoints) > 5, 30.0)
             floor_file = out / 'bt_floor.txt'
             floor = subprocess.Popen([sys.executable, '-c', FLOOR, str(args.seconds),
@@ -96,7 +96,8 @@ def main() -> None:
         if kind == 0:
             tr = m['msg']['points'][0]['transforms'][0]['translation']
             last[tuple(np.round(enu_to_ned([tr['x'], tr['y'], tr['z']]), 4))] = t
-        elif (key := tuple(np.round(m['msg']['position'], 4))) in last:
+        elif (key := tuple(np.round(m['msg']['position'], 4))) in last and \
+                t - last[key] < 1.0:  # else the echo missed the setpoint it converts
             latency.append(t - last[key])
     latency_ms = 1e3 * np.array(latency)
     floor_stats = period_stats(np.array([float(x) for x in floor_file.read_text().split()]))

@@ -5,7 +5,7 @@ Residual swing is measured from the mocap poses the probe receives: the largest 
 3 s to 6 s after the plan's nominal end. The knock is 0.43 m/s across the cable (40 deg/s on
 0.62 m), sent on disturbance/knock 3 s into the flight.
 
-    python bench/closed_loop_dds.py [--repeat 1]
+    python bench/closed_loop_dds.py [--repeat 1] [--physics point|mujoco]
 """
 
 import argparse
@@ -32,10 +32,10 @@ def swing_deg(probe, t0: float, t1: float) -> np.ndarray:
     return swing if len(swing) >= 10 else np.array([np.nan])
 
 
-def fly(n: int, case: str, execution: str, out: Path) -> dict:
+def fly(n: int, case: str, execution: str, out: Path, physics: str = 'point') -> dict:
     ns = f'/cl{n}'
-    sim = NodeProcess('sim_vehicle', ns, {'initial_position': START, **CASES[case]},
-                      out / f'sim{n}.log')
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': START, 'physics': physics,
+                                          **CASES[case]}, out / f'sim{n}.log')
     planner = NodeProcess('planner_node', ns, {'execution': execution,
                                                'geofence_min': (-2.5, -2.5, 0.0),
                                                'geofence_max': (2.5, 2.5, 2.5)},
@@ -60,7 +60,8 @@ def fly(n: int, case: str, execution: str, out: Path) -> dict:
         probe.destroy_node()
         sim.stop()
         planner.stop()
-    return {'case': case, 'execution': execution, 'max_swing_deg': round(float(np.max(during)), 3),
+    return {'case': case, 'execution': execution, 'physics': physics,
+            'max_swing_deg': round(float(np.max(during)), 3),
             'residual_swing_deg': round(float(np.max(after)), 3),
             'plan_duration_s': duration, 'final_distance_m': round(float(final), 4),
             'aborted': aborted}
@@ -69,6 +70,7 @@ def fly(n: int, case: str, execution: str, out: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--repeat', type=int, default=1)
+    parser.add_argument('--physics', choices=('point', 'mujoco'), default='point')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
     out = Path('out/bench/closed_loop_dds')
@@ -79,12 +81,12 @@ def main() -> None:
         for _ in range(args.repeat):
             for case in CASES:
                 for execution in ('open_loop', 'closed_loop'):
-                    rows.append(fly(n, case, execution, out))
+                    rows.append(fly(n, case, execution, out, args.physics))
                     n += 1
                     print(json.dumps(rows[-1]), flush=True)
     finally:
         rclpy.try_shutdown()
-    (out / 'result.json').write_text(json.dumps(rows, indent=1))
+    (out / f'result_{args.physics}.json').write_text(json.dumps(rows, indent=1))
 
 
 if __name__ == '__main__':

@@ -6,7 +6,7 @@
    plain Python loop in its own process that sleeps to absolute 20 ms deadlines: that loop is
    the machine's floor.
 
-    python bench/node_timing.py [--seconds 60] [--calls 100]
+    python bench/node_timing.py [--seconds 60] [--calls 100] [--param NAME:=VALUE ...]
 
 Prints JSON. The planner and the simulated vehicle run as separate processes.
 """
@@ -55,13 +55,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--seconds', type=float, default=60.0)
     parser.add_argument('--calls', type=int, default=100)
+    parser.add_argument('--param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='a planner parameter, e.g. marker_rate_hz:=0 (repeatable)')
     args = parser.parse_args()
+    planner_params = dict(p.split(':=', 1) for p in args.param)
     os.environ.setdefault('ROS_DOMAIN_ID', str(150 + os.getpid() % 50))
     tmp = Path('out/bench')
     tmp.mkdir(parents=True, exist_ok=True)
     rclpy.init()
     sim = NodeProcess('sim_vehicle', '/bench', {}, tmp / 'sim.log')
-    planner = NodeProcess('planner_node', '/bench', {}, tmp / 'planner.log')
+    planner = NodeProcess('planner_node', '/bench', planner_params, tmp / 'planner.log')
     probe = Probe('/bench')
     rng = np.random.default_rng(0)
     report = {}
@@ -69,7 +72,8 @@ def main() -> None:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 30.0)
         latencies = []
         for _ in range(args.calls):
-            start, goal = rng.uniform([-1.8, -1.8, 0.3], [1.8, 1.8, 2.2], (2, 3))
+            # z from 0.95 m: the hanging load (0.62 m below) must stay above the fence floor.
+            start, goal = rng.uniform([-1.8, -1.8, 0.95], [1.8, 1.8, 2.2], (2, 3))
             t = time.perf_counter()
             path = probe.request(goal, start=start)
             latencies.append(time.perf_counter() - t)

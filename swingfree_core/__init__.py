@@ -5,4 +5,4 @@ the greedy planner and its exact fast argmax, baselines and metrics. Method: Fau
 ICRA 2013; the choices made where the paper is ambiguous are in ``docs/method.md``.
 """
 
-__version__ = '0.3.0'
+__version__ = '0.4.0'

@@ -89,7 +89,8 @@ def _add_plan(sub) -> None:
                    metavar=('VX', 'VY', 'VZ'), help='start velocity [m/s]')
     p.add_argument('--swing', nargs=2, type=ANGLE_DEG, default=(0.0, 0.0),
                    metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
-    p.add_argument('--simulator', choices=SIMULATOR_NAMES, default='paper')
+    p.add_argument('--simulator', choices=SIMULATOR_NAMES + ('mujoco',), default='paper',
+                   help='mujoco: the physics plant, flown through the 50 Hz setpoints')
     p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
     p.add_argument('--action-step', type=number_arg(0.005, 3.0), default=ACTION_STEP_M_S2,
                    help='action grid step [m/s^2]')
@@ -205,7 +206,8 @@ def _cmd_plan(args) -> int:
     value = load_psi_file(args.psi, args.trial)
     load = LoadParams(cable_length=args.cable_length)
     grid = ActionGrid(step=args.action_step)
-    simulator = make_model(args.simulator, load, seed=args.seed)
+    from .evaluation.experiments import make_simulator
+    simulator = make_simulator(args.simulator, load, seed=args.seed)
     planner = GreedyPlanner(value, grid, make_model('paper', load),
                             method='brute' if args.brute_force else 'exact')
     start = make_state(np.subtract(args.start, args.goal), args.velocity,

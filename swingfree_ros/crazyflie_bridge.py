@@ -13,18 +13,33 @@ from __future__ import annotations
 import math
 import sys
 
-from swingfree_core.bridges.crazyflie import full_state
+from swingfree_core.bridges.crazyflie import FullStateFields, full_state
 from swingfree_core.bridges.parameters import CRAZYFLIE_BRIDGE_PARAMETERS
 from swingfree_core.bridges.relay import FORWARDING, HOLDING
 
 from .bridge_node import SetpointBridge, import_messages, run_bridge
 from .conversions import seconds_to_stamp
 
-__all__ = ['CrazyflieBridge', 'main']
+__all__ = ['CrazyflieBridge', 'full_state_message', 'main']
 
 PARAMETERS = CRAZYFLIE_BRIDGE_PARAMETERS
 WHERE = 'https://github.com/IMRCLab/crazyswarm2 (its crazyflie_interfaces package)'
 MESSAGES = ('crazyflie_interfaces.msg', 'crazyflie_interfaces', WHERE)
+
+
+def full_state_message(message_class, fs: FullStateFields, frame_id: str):
+    """A ``crazyflie_interfaces/FullState`` of ``message_class`` holding ``fs``."""
+    msg = message_class()
+    msg.header.stamp = seconds_to_stamp(fs.stamp)
+    msg.header.frame_id = frame_id
+    pose, twist = msg.pose, msg.twist
+    pose.position.x, pose.position.y, pose.position.z = fs.position
+    o = pose.orientation
+    o.x, o.y, o.z, o.w = fs.orientation
+    twist.linear.x, twist.linear.y, twist.linear.z = fs.velocity
+    twist.angular.x, twist.angular.y, twist.angular.z = fs.angular_velocity
+    msg.acc.x, msg.acc.y, msg.acc.z = fs.acceleration
+    return msg
 
 
 class CrazyflieBridge(SetpointBridge):
@@ -47,17 +62,7 @@ class CrazyflieBridge(SetpointBridge):
 
     def send(self, position, velocity, acceleration, now: float) -> None:
         fs = full_state(position, velocity, acceleration, now, self.yaw)
-        msg = self.msgs.FullState()
-        msg.header.stamp = seconds_to_stamp(fs.stamp)
-        msg.header.frame_id = self.frame_id
-        pose, twist = msg.pose, msg.twist
-        pose.position.x, pose.position.y, pose.position.z = fs.position
-        o = pose.orientation
-        o.x, o.y, o.z, o.w = fs.orientation
-        twist.linear.x, twist.linear.y, twist.linear.z = fs.velocity
-        twist.angular.x, twist.angular.y, twist.angular.z = fs.angular_velocity
-        msg.acc.x, msg.acc.y, msg.acc.z = fs.acceleration
-        self.setpoint_pub.publish(msg)
+        self.setpoint_pub.publish(full_state_message(self.msgs.FullState, fs, self.frame_id))
 
     def status_extra(self) -> dict:
         return {'stops_notified': self.stops_notified}

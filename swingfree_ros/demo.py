@@ -1,13 +1,15 @@
 """``make demo``: the whole job in simulation, as a user would run it.
 
 1. ``swingfree plan`` from (-2, -2, 1) with the shipped psi: summary and plot.
-2. ``sim_vehicle`` and ``planner_node`` as separate processes (what ``ros2 run`` starts),
-   the planner logging every flight to MCAP.
+2. ``sim_vehicle`` (the MuJoCo quadrotor: rotors, attitude control, a cable that can go
+   slack) and ``planner_node`` as separate processes (what ``ros2 run`` starts), the planner
+   logging every flight to MCAP.
 3. ``mission`` flies params/mission_9.yaml in closed loop, the load knocked once on the way
    to waypoint 4, and prints a line per waypoint: the residual swing is the largest from 3 s
    to 6 s after arrival.
 4. ``swingfree compare`` replays the mission's flight logs: flown against predicted swing,
-   and the node's swing estimate against the mocap.
+   and the node's swing estimate against the mocap, with a figure per flight and one HTML
+   page of them all (``out/demo/report.html``).
 
 Everything lands in ``out/demo/``. ROS_DOMAIN_ID is taken from the environment, or picked
 from the process id so the demo does not talk to other ROS 2 systems on the network.
@@ -45,9 +47,11 @@ def main() -> int:
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
           '1', '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
 
-    print(f"\n== 2. simulated vehicle + planner (ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}) ==")
+    print(f"\n== 2. simulated quadrotor (MuJoCo) + planner (ROS_DOMAIN_ID="
+          f"{env['ROS_DOMAIN_ID']}) ==")
     nodes = []
-    for exe, extra in (('sim_vehicle', ['--params-file', params / 'sim_vehicle.yaml']),
+    for exe, extra in (('sim_vehicle', ['--params-file', params / 'sim_vehicle.yaml',
+                                        '-p', 'physics:=mujoco']),
                        ('planner_node', ['--params-file', params / 'planner.yaml',
                                          '-p', f'log_dir:={flights}'])):
         log = open(out / f'{exe}.log', 'w')
@@ -73,8 +77,10 @@ def main() -> int:
     if not logs:
         print('no flight logs were written', file=sys.stderr)
         return 1
-    _run([BIN / 'swingfree', 'compare', flights, '--out', out / 'compare'])
-    print(f'\nplan plot: {out / "plan.png"}')
+    _run([BIN / 'swingfree', 'compare', flights, '--out', out / 'compare', '--html',
+          out / 'report.html'])
+    print(f'\nplan plot: {out / "plan.png"}; report: {out / "report.html"}; to watch a flight, '
+          f'open {logs[0]} in Foxglove with the layout foxglove/swingfree.json')
     return status
 
 

@@ -1,5 +1,7 @@
 """Prints every message on the given topics as one JSON line, the way an autopilot's agent
-would receive them: ``python echo_messages.py pkg/msg/Type /topic [pkg/msg/Type /topic ...]``.
+would receive them: ``python echo_messages.py [--buffer] pkg/msg/Type /topic [...]``.
+With ``--buffer`` nothing is decoded or printed until the process is stopped, so that
+measuring arrival times costs the receiver no more than taking the stamp.
 
 Each line: ``{"topic": ..., "t": <CLOCK_MONOTONIC seconds at receipt>, "msg": {fields}}``;
 ``{"ready": true}`` first, once the subscriptions exist. Stops on SIGINT or SIGTERM. A separate
@@ -32,6 +34,8 @@ def to_plain(msg):
 
 
 def main(argv: list[str]) -> int:
+    buffered = bool(argv) and argv[0] == '--buffer'
+    argv = argv[1:] if buffered else argv
     rclpy.init()
     node = rclpy.create_node('echo_messages')
     # Best effort receives from reliable and best-effort publishers alike.
@@ -58,7 +62,8 @@ def main(argv: list[str]) -> int:
             print(json.dumps({'topic': topic, 't': t, 'msg': msg}), flush=True)
 
     printing = threading.Thread(target=printer, daemon=True)
-    printing.start()
+    if not buffered:
+        printing.start()
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
@@ -66,7 +71,10 @@ def main(argv: list[str]) -> int:
     while not stop:
         rclpy.spin_once(node, timeout_sec=0.05)
     pending.put(None)
-    printing.join(timeout=10)
+    if buffered:
+        printer()
+    else:
+        printing.join(timeout=10)
     node.destroy_node()
     rclpy.try_shutdown()
     return 0

@@ -70,8 +70,11 @@ class Echo:
     """``test/echo_messages.py`` in its own process: every message on some topics, as the
     autopilot's side of a bridge would receive them, with the receive time (monotonic)."""
 
-    def __init__(self, topics: dict[str, str], env: dict) -> None:
+    def __init__(self, topics: dict[str, str], env: dict, buffered: bool = False) -> None:
+        """``buffered``: the messages arrive only when the process is stopped (for timing)."""
         args = [sys.executable, str(Path(__file__).with_name('echo_messages.py'))]
+        if buffered:
+            args.append('--buffer')
         for topic, type_name in topics.items():
             args += [type_name, topic]
         self.lines: list[dict] = []
@@ -99,10 +102,11 @@ class Echo:
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
             try:
-                self.proc.wait(10)
+                self.proc.wait(30)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait(5)
+        self._reader.join(timeout=10)
 
 
 class Probe(Node):

@@ -85,7 +85,7 @@ def _plot_knock(path: Path, psi, plant: str) -> None:
     ax.text(3.05, ax.get_ylim()[1] * 0.92, 'knock, 40 deg/s')
     ax.set_xlabel('time [s]')
     ax.set_ylabel('true swing |eta| [deg]')
-    ax.set_title(f'(-2,-2,1) to (0,0,1) on the {PLANTS[plant]}, knocked at 3 s')
+    ax.set_title(f"(-2,-2,1) to (0,0,1) on the {PLANTS[plant].split(' (')[0]}, knocked at 3 s")
     ax.legend()
     _save(fig, path)
 
@@ -97,7 +97,7 @@ def disturbance_report(psi, mission, start, out: Path, workers: int = 2,
     _plot_residuals(out / 'disturbances.png', rows)
     _plot_knock(out / 'disturbances_knock.png', psi, plant)
     lines = [f'# Disturbances on the {PLANTS[plant]}: open loop, closed loop, DP/LQR feedback',
-             '', f'{PLANTS[plant].capitalize()}, mocap at 100 Hz, mean psi_3d. '
+             '', f'{PLANTS[plant][0].upper()}{PLANTS[plant][1:]}, mocap at 100 Hz, mean psi_3d. '
              'Each cell: max swing [deg] / **residual swing** [deg] (largest 3-6 s after '
              'arrival) / arrival time [s] / final distance [m]; `-`: never arrived (slow '
              'and within the radius) or no 3-6 s window.', '',
