@@ -4,6 +4,8 @@ swingfree_sim_vehicle:
     initial_position: [-1.0, -1.0, 1.0]   # m
     initial_swing: [0.0, 0.0]             # rad (phi, theta)
     physics: point                        # or mujoco: rotors, attitude control, a slack-capable cable
+    vehicle_mass: 1.0                     # kg, mujoco physics only
+    load_mass: 0.15                       # kg, mujoco physics only
     cable_length: 0.62                    # m
     mocap_rate_hz: 100.0
     frame_id: world

@@ -24,6 +24,7 @@ from swingfree_core.dynamics.vehicle import TrackingGains, TrackingVehicle
 from swingfree_core.errors import SwingfreeError
 from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
 from swingfree_core.plants.mujoco_vehicle import MujocoVehicle
+from swingfree_core.plants.quadrotor import vehicle_params
 
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
@@ -44,7 +45,8 @@ class SimVehicleNode(Node):
         self.frame_id = p['frame_id']
         load = LoadParams(cable_length=p['cable_length'])
         if p['physics'] == 'mujoco':
-            self.vehicle = MujocoVehicle(p['initial_position'], p['initial_swing'], load)
+            self.vehicle = MujocoVehicle(p['initial_position'], p['initial_swing'], load,
+                                         vehicle_params(p['vehicle_mass'], p['load_mass']))
         else:
             gains = TrackingGains(kp=p['kp'], kd=p['kd'], lag=p['lag'],
                                   max_accel=p['max_accel'])

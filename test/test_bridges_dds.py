@@ -62,6 +62,17 @@ class Feeder:
             assert time.monotonic() < deadline, 'the bridge never subscribed to setpoint'
             rclpy.spin_once(self.node, timeout_sec=0.05)
 
+    def warm_up(self, echo: Echo, topic: str, timeout: float = 20.0) -> float:
+        """Hold setpoints (not counted as sent) until the autopilot's side receives the
+        bridge's first message: the bridge's publisher and the receiver have matched. The
+        time after which to count."""
+        deadline = time.monotonic() + timeout
+        while not echo.messages(topic):
+            assert time.monotonic() < deadline, f'nothing arrived on {topic}'
+            self.publish([0.0, 0.0, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+            rclpy.spin_once(self.node, timeout_sec=1.0 / RATE)
+        return time.monotonic()
+
     def publish(self, p, v, a, frame: str = 'world') -> None:
         self.pub.publish(make_setpoint(frame, time.time(), p, v, a, self.t))
 
@@ -130,6 +141,7 @@ def test_px4_bridge_forwards_keeps_alive_holds_then_goes_quiet(ros, message_env,
         echo.wait_ready()
         feeder.wait_for_bridge()
         assert not echo.messages(mode_topic), 'keep-alive before any setpoint'
+        t_begin = feeder.warm_up(echo, sp_topic)
         bad = {20: ('map', np.array([9.0, 9.0, 9.0]), np.zeros(3), np.zeros(3)),
                40: ('world', np.array([math.nan, 0.0, 1.0]), np.zeros(3), np.zeros(3)),
                60: ('world', np.array([0.0, 0.0, 1.0]), np.array([math.inf, 0, 0]),
@@ -142,7 +154,7 @@ def test_px4_bridge_forwards_keeps_alive_holds_then_goes_quiet(ros, message_env,
             bridge.output()
         quiet_from = time.monotonic()
         assert wait_until(lambda: False, 0.6) is False  # listen for 0.6 s of silence
-        msgs = echo.messages(sp_topic)
+        msgs = echo.messages(sp_topic, since=t_begin)
         streamed = [m for m in msgs if m['t'] <= t_stop + 0.05]
         held = [m for m in msgs if m['t'] > t_stop + 0.05]
 
@@ -257,13 +269,15 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
         cleanup.callback(feeder.destroy)
         echo.wait_ready()
         feeder.wait_for_bridge()
+        t_begin = feeder.warm_up(echo, topic)
         too_far = ('world', np.array([40.0, 0.0, 1.0]), np.zeros(3), np.zeros(3))
         feeder.stream(1.5, bad_at={30: too_far})
         t_stop = time.monotonic()
         assert wait_until(lambda: server.calls, 10.0), bridge.output()
         assert server.calls[0] == {'remain': 250, 'group': 0}
-        msgs = echo.messages(topic)
-        streamed = [m for m in msgs if m['t'] <= t_stop + 0.05]
+        msgs = echo.messages(topic, since=t_begin)
+        streamed = [m for m in msgs if m['t'] <= t_stop + 0.05
+                    and any(m['msg']['twist']['linear'][k] for k in 'xyz')]  # not warm-up
         held = [m for m in msgs if m['t'] > t_stop + 0.05]
         positions = [np.array([m['msg']['pose']['position'][k] for k in 'xyz'])
                      for m in streamed]

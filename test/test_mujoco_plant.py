@@ -181,3 +181,17 @@ def test_the_plant_as_a_simulator_keeps_one_vehicle_per_trajectory(planner):
     assert np.all(np.isfinite(held))
     # The plant moved the way the actions pushed it: towards the goal from both starts.
     assert np.all(np.linalg.norm(result.final_states()[:, :3], axis=1) < 0.5)
+
+
+@pytest.mark.parametrize('vehicle_mass, load_mass', [(0.03, 0.005), (2.5, 0.6)])
+def test_another_vehicle_and_load_hover_and_step_alike(vehicle_mass, load_mass):
+    from swingfree_core.plants.quadrotor import vehicle_params
+    params = vehicle_params(vehicle_mass, load_mass)
+    v = MujocoVehicle(position=(0.0, 0.0, 1.0), params=params)
+    _, pos = run(v, 2.0, every=0.01)
+    assert np.abs(pos - [0, 0, 1.0]).max() < 1e-3
+    assert v.data.actuator_force.sum() == pytest.approx((vehicle_mass + load_mass) * G,
+                                                         rel=2e-3)
+    v.command([0.5, 0.0, 1.0], np.zeros(3), np.zeros(3))
+    t, pos = run(v, 4.0)
+    assert 0.4 < rise_time(t, pos[:, 0], 0.5) < 1.0 and abs(pos[-1, 0] - 0.5) < 0.02

@@ -81,6 +81,10 @@ SIM_VEHICLE_PARAMETERS = {
                               'lag, load on a rigid rod; mujoco: a quadrotor with rotors, '
                               'cascaded attitude control and a cable that can go slack', 'str',
                      choices=('point', 'mujoco')),
+    'vehicle_mass': Param(1.0, 'mujoco physics: mass of the vehicle without its load [kg]',
+                          minimum=0.02, maximum=50.0),
+    'load_mass': Param(0.15, 'mujoco physics: mass of the load [kg]', minimum=0.001,
+                       maximum=50.0),
     'initial_position': Param([-1.0, -1.0, 1.0], 'start position (x, y, z) in frame_id [m]',
                               'vec3', minimum=-1e4, maximum=1e4),
     'initial_swing': Param([0.0, 0.0], 'start load angles (phi, theta) [rad]', 'vec2',

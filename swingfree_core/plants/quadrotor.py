@@ -23,9 +23,9 @@ fluid model, so that wind means the same force per unit load mass as on the poin
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-__all__ = ['QuadrotorParams', 'quadrotor_mjcf', 'rotor_layout']
+__all__ = ['QuadrotorParams', 'quadrotor_mjcf', 'rotor_layout', 'vehicle_params']
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,19 @@ class QuadrotorParams:
     @property
     def total_mass(self) -> float:
         return self.mass + self.load_mass
+
+
+def vehicle_params(vehicle_mass: float, load_mass: float,
+                   base: QuadrotorParams = QuadrotorParams()) -> QuadrotorParams:
+    """``base`` for another vehicle and load mass [kg]: inertia and rotor thrust scale with
+    the vehicle's mass (a geometrically similar frame keeps its arm), so thrust to weight
+    and the loops' responses stay those of the default."""
+    k = vehicle_mass / base.mass
+    total = (vehicle_mass + load_mass) / base.total_mass
+    ixx, iyy, izz = base.inertia
+    return replace(base, mass=vehicle_mass, load_mass=load_mass,
+                   inertia=(k * ixx, k * iyy, k * izz),
+                   max_rotor_thrust=base.max_rotor_thrust * total)
 
 
 def rotor_layout(params: QuadrotorParams) -> list[tuple[float, float, int]]:
