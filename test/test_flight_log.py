@@ -457,18 +457,19 @@ def test_the_logged_markers_show_the_load_swinging(clean_flight):
     swing = np.array(swing)
     # The load swings during the move and settles after it: a replay shows both.
     assert swing.max() > 2.0 and swing[-5:].max() < 0.5 * swing.max()
-    # Each marker frame agrees with the mocap pair (same stamp) logged last before it.
-    def stamped(body):
-        return {(m.header.stamp.sec, m.header.stamp.nanosec): (t, m.pose.position)
-                for t, m in logged[f'{ns}/{body}/pose']}
-    vehicle, load = stamped('vehicle'), stamped('load')
-    pairs = sorted((vehicle[k][0], vehicle[k][1], load[k][1]) for k in vehicle.keys() & load)
-    pair_t = np.array([t for t, _, _ in pairs])
-    for (t, _), deg in zip(arrays[::10], swing[::10]):
-        _, v, q = pairs[max(np.searchsorted(pair_t, t) - 1, 0)]
-        pair = np.degrees(np.linalg.norm(swing_angles_from_positions(
-            np.array([v.x, v.y, v.z]), np.array([q.x, q.y, q.z]))))
-        assert abs(pair - deg) < 1.0
+    # Each marker frame shows poses the node received: vehicle and load are exactly poses
+    # logged (stamped) in the 0.1 s before the marker was.
+    for body, marker_id in (('vehicle', 0), ('load', 2)):
+        poses = logged[f'{ns}/{body}/pose']
+        stamps = np.array([t for t, _ in poses])
+        points = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z]
+                           for _, m in poses])
+        for t, msg in arrays[::5]:
+            (marker,) = [m for m in msg.markers if m.id == marker_id]
+            shown = np.array([marker.pose.position.x, marker.pose.position.y,
+                              marker.pose.position.z])
+            recent = (stamps <= t + 1e-6) & (stamps >= t - 0.1)
+            assert np.any(np.all(points[recent] == shown, axis=1)), (body, t)
 
 
 def _layout_paths(layout: dict):
