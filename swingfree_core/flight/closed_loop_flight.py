@@ -160,7 +160,6 @@ class ClosedLoopFlight:
                     return ClosedLoopTick(None, notes, f'closed-loop {body} '
                                           f'{np.round(point, 3).tolist()} would leave the '
                                           'geofence')
-        used = self.policy.used_swing
-        self._last = (used if used is not None else np.asarray(swing, float), sp.acceleration)
+        self._last = (result.state[6:10], sp.acceleration)  # the swing the policy used
         self.ticks += 1
         return ClosedLoopTick(sp, notes)

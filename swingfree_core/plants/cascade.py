@@ -9,7 +9,7 @@ body rates, then the motors.
   thrust estimate learns), tilt limited to ``max_tilt``; the body z axis follows it at a
   fixed heading;
 - attitude (P on the rotation error, Lee et al.'s geometric form): a body-rate setpoint;
-- rates (PD with gyroscopic compensation): a body torque;
+- rates (P with gyroscopic compensation): a body torque;
 - mixing: the four rotor thrusts that give the collective thrust and torque, clipped to
   their limits; when a limit cuts in, yaw torque goes first.
 
@@ -47,33 +47,27 @@ class CascadeGains:
     max_tilt_deg: float = 35.0
     kp_att: float = 9.0              # rotation error to body rate
     kp_rate: float = 28.0            # rate error to angular acceleration
-    kd_rate: float = 0.0
     max_rate: float = 6.0            # rad/s, each body axis
     kp_yaw_att: float = 3.0
 
 
 class CascadeController:
-    """State in, four rotor thrust commands out; one call per physics step of ``dt``."""
+    """State in, four rotor thrust commands out: :meth:`acceleration_setpoint` and
+    :meth:`thrust_vector` at the position loop's rate, :meth:`rotor_thrusts` every physics
+    step."""
 
     def __init__(self, params: QuadrotorParams, gains: CascadeGains = CascadeGains(),
                  yaw: float = 0.0) -> None:
         self.params, self.gains, self.yaw = params, gains, float(yaw)
         self.integral = np.zeros(3)
         self._previous_error: np.ndarray | None = None
-        self.inertia = np.asarray(params.inertia, float)
         layout = rotor_layout(params)
         k = params.torque_coefficient
         # Rows: collective thrust, torque about x (y * f), about y (-x * f), about z.
         self.mix = np.array([[1.0] * 4, [ry for _, ry, _ in layout],
                              [-rx for rx, _, _ in layout], [-s * k for _, _, s in layout]])
-        self.unmix = np.linalg.inv(self.mix)
-        self.unmix_rows = [tuple(float(x) for x in row) for row in self.unmix]
+        self.unmix_rows = [tuple(float(x) for x in row) for row in np.linalg.inv(self.mix)]
         self.inertia_tuple = tuple(float(j) for j in params.inertia)
-        self.last_thrust_vector = (0.0, 0.0, 0.0)
-
-    def reset(self) -> None:
-        self.integral[:] = 0.0
-        self._previous_error = None
 
     def acceleration_setpoint(self, p, v, p_sp, v_sp, a_sp, dt: float) -> np.ndarray:
         """Position and velocity loops: the acceleration to fly [m/s^2], world frame."""
@@ -137,14 +131,7 @@ class CascadeController:
         thrusts = self._unmix(collective, tx, ty, tz)
         if min(thrusts) < 0.0 or max(thrusts) > limit:  # yaw goes first
             thrusts = self._unmix(collective, tx, ty, 0.0)
-        self.last_thrust_vector = (fx, fy, fz)
         return [max(0.0, min(limit, t)) for t in thrusts]
 
     def _unmix(self, f, tx, ty, tz) -> list[float]:
         return [a * f + b * tx + c * ty + d * tz for a, b, c, d in self.unmix_rows]
-
-    def step(self, p, v, rotation, omega, setpoint, dt: float) -> list[float]:
-        """The whole cascade for one step: rotor thrust commands [N]."""
-        p_sp, v_sp, a_sp = setpoint
-        a = self.acceleration_setpoint(p, v, p_sp, v_sp, a_sp, dt)
-        return self.rotor_thrusts(self.thrust_vector(a), rotation, omega)

@@ -35,9 +35,7 @@ class MujocoModel:
                  params: QuadrotorParams | None = None,
                  gains: CascadeGains = CascadeGains()) -> None:
         self.load, self.tau = load, float(tau)
-        self.params = QuadrotorParams(**{**(params or QuadrotorParams()).__dict__,
-                                         'cable_length': load.cable_length})
-        self.gains = gains
+        self.params, self.gains = params, gains
         self._vehicles: dict[bytes, tuple[MujocoVehicle, np.ndarray, np.ndarray]] = {}
         self.vehicles_started = 0
 
@@ -45,8 +43,8 @@ class MujocoModel:
         key = state.tobytes()
         if key in self._vehicles:
             return self._vehicles.pop(key)
-        vehicle = MujocoVehicle(position=state[P], swing=state[ETA], params=self.params,
-                                gains=self.gains)
+        vehicle = MujocoVehicle(position=state[P], swing=state[ETA], load=self.load,
+                                params=self.params, gains=self.gains)
         vehicle.set_velocity(state[V], state[ETA_DOT])
         self.vehicles_started += 1
         return vehicle, state[P].copy(), state[V].copy()

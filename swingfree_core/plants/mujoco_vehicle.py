@@ -10,6 +10,8 @@ time is never lost or stretched. World frame ENU, metres, seconds, radians.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..dynamics.state import LoadParams, load_offset, swing_angles_from_positions
@@ -47,8 +49,8 @@ class MujocoVehicle:
         import mujoco  # the physics engine is needed only when this plant is used
         self._mj = mujoco
         params = params or QuadrotorParams()
-        if load is not None and load.cable_length != params.cable_length:
-            params = QuadrotorParams(**{**params.__dict__, 'cable_length': load.cable_length})
+        if load is not None:
+            params = replace(params, cable_length=load.cable_length)
         self.params = params
         self.load = LoadParams(cable_length=params.cable_length)
         self.fixed = fixed_vehicle
@@ -67,7 +69,6 @@ class MujocoVehicle:
         self._load_body = self.model.body('load').id
         self.setpoint: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.load_force = np.zeros(3)  # on the load per unit load mass [m/s^2] (wind)
-        self.time = 0.0
         self._carry = 0.0
         self.data.act[:] = params.total_mass * 9.81 / 4  # rotors spun up to hover
         self._place_load(np.asarray(position, float), np.asarray(swing, float))
@@ -113,7 +114,6 @@ class MujocoVehicle:
         d.xfrc_applied[self._load_body, :3] = (m * w[0] - drag * vx, m * w[1] - drag * vy,
                                                m * w[2] - drag * vz)
         self._mj.mj_step(self.model, d)
-        self.time += dt
 
     def push(self, velocity) -> None:
         """A knock on the load: ``velocity`` (3,) [m/s] world frame added to the load's,
