@@ -1,7 +1,7 @@
 # Parameters of the planner node: ros2 run swingfree_ros planner_node --ros-args --params-file params/planner.yaml
 swingfree_planner:
   ros__parameters:
-    psi_file: ''              # '' = the installed params/psi_3d.yaml
+    psi_file: ''              # '' = the installed psi_3d.yaml (the paper's); or psi_coupled.yaml
     psi_trial: mean
     cable_length: 0.62        # m
     action_step: 0.05         # m/s^2, grid -3..3 per axis
@@ -21,6 +21,8 @@ swingfree_planner:
     replan_lead: 0.1          # s, a new plan takes over this long after its request
     execution: closed_loop    # or open_loop: the plan flown as computed (the paper's)
     swing_limit: 30.0         # deg, closed loop: a larger measured swing aborts to a hold
+    max_swing_deg: 0.0        # deg, swing budget: actions keep the predicted swing within it; 0 = none
+    goal_horizon: 0.0         # m, plans aim at most this far along the way to the goal; 0 = at the goal
     swing_feedback_gain: 0.05 # closed loop: the share of the measured swing's disagreement with the model taken in each tick
     mocap_noise_std: 0.001    # m, the swing filter's noise floor (it learns the real one)
     cable_tolerance: 0.4      # refuse to plan (abort in flight) when mocap puts the load this fraction off cable_length

@@ -96,8 +96,11 @@ def _add_plan(sub) -> None:
                    help='action grid step [m/s^2]')
     p.add_argument('--max-duration', type=number_arg(0.02, 600.0), default=MAX_DURATION_S,
                    help='[s]')
-    p.add_argument('--cable-length', type=number_arg(0.05, 10.0), default=CABLE_LENGTH_M,
-                   help='[m]')
+    p.add_argument('--cable-length', type=number_arg(0.05, 10.0), default=CABLE_LENGTH_M)
+    p.add_argument('--max-swing-deg', type=number_arg(0.0, 80.0), default=0.0,
+                   help='swing budget [deg] of every action; 0: none')
+    p.add_argument('--goal-horizon', type=number_arg(0.0, 1e4), default=0.0,
+                   help='aim at most this far along the way to the goal [m]; 0: at it')
     p.add_argument('--brute-force', action='store_true',
                    help='enumerate every action (slow reference)')
     p.add_argument('--out', type=Path, help='write the trajectory as CSV')
@@ -115,12 +118,13 @@ def _add_evaluate(sub) -> None:
     p.add_argument('--out', type=Path, default=Path('out/evaluation'), help='output directory')
     p.add_argument('--psi-3d', type=Path, default=_params('psi_3d.yaml'))
     p.add_argument('--psi-2d', type=Path, default=_params('psi_2d.yaml'))
+    p.add_argument('--psi-coupled', type=Path, default=_params('psi_coupled.yaml'))
     p.add_argument('--mission', type=Path, default=_params('mission_9.yaml'))
     p.add_argument('--simulators', nargs='+', choices=ALL_SIMULATORS, default=list(SIMULATORS),
-                   help="table2, baselines: the simulators (default: the paper's three); "
+                   help="table2, baselines, front: the simulators (default: the paper's three); "
                         'mujoco is the physics plant')
     p.add_argument('--start-sets', nargs='+', choices=START_SETS, default=list(START_SETS),
-                   help='table2: the start sets')
+                   help='table2, front: the start sets')
     p.add_argument('--plant', choices=('point', 'mujoco'), default='point',
                    help='disturbances: the simulated vehicle')
     p.add_argument('--json', action='store_true')
@@ -176,17 +180,20 @@ def _cmd_train(args) -> int:
     summary = save_training(args.out, config, results, args)
     histories = np.stack([r.history for r in results])
     if args.history:
+        args.history.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(args.history, history=histories,
                             seeds=np.array([r.seed for r in results]))
     if args.plot:
         from .evaluation.plots import plot_convergence
-        plot_convergence(args.plot, histories, f'AVI {config.name}')
+        plot_convergence(args.plot, histories, f'AVI {config.name}', config.features)
+    checked = summary.get('trials_all_negative', summary.get('trials_negative_definite'))
     if args.json:
         print(json.dumps(summary))
     else:
         print(f"wrote {args.out}: {summary['trials']} trials, mean psi {summary['mean']}")
-        print(f"all psi_i < 0 in {summary['trials_all_negative']} of {summary['trials']} trials")
-    return 0 if summary['trials_all_negative'] == summary['trials'] else 1
+        print(f"{'all psi_i < 0' if config.features == 'paper' else 'negative definite'} in "
+              f"{checked} of {summary['trials']} trials")
+    return 0 if checked == summary['trials'] else 1
 
 
 def _check_writable(path: Path) -> None:
@@ -205,15 +212,14 @@ def _check_writable(path: Path) -> None:
 def _cmd_plan(args) -> int:
     value = load_psi_file(args.psi, args.trial)
     load = LoadParams(cable_length=args.cable_length)
-    grid = ActionGrid(step=args.action_step)
     from .evaluation.experiments import make_simulator
     simulator = make_simulator(args.simulator, load, seed=args.seed)
-    planner = GreedyPlanner(value, grid, make_model('paper', load),
-                            method='brute' if args.brute_force else 'exact')
-    start = make_state(np.subtract(args.start, args.goal), args.velocity,
-                       np.radians(args.swing))
-    arrival = ArrivalRule.for_load(load)
-    result = rollout(planner, simulator, start[None], args.max_duration, arrival)
+    planner = GreedyPlanner(value, ActionGrid(step=args.action_step), make_model('paper', load),
+                            method='brute' if args.brute_force else 'exact',
+                            max_swing_deg=args.max_swing_deg, goal_horizon_m=args.goal_horizon)
+    start = make_state(np.subtract(args.start, args.goal), args.velocity, np.radians(args.swing))
+    result = rollout(planner, simulator, start[None], args.max_duration,
+                     ArrivalRule.for_load(load))
     states, actions = result.trajectory(0)
     summary = TrajectorySummary.of_states(states, result.tau, bool(result.reached[0])).as_dict(
         'reached', 'arrival_time_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',

@@ -43,9 +43,12 @@ def main() -> int:
     env.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
     params = REPO / 'params'
 
-    print('== 1. one plan from (-2, -2, 1) to the origin, paper model ==')
+    print('== 1. one plan from (-2, -2, 1) to the origin, paper model: the coupled planner '
+          "under a 10 deg swing budget, then the paper's ==")
+    _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
+          '10', '--start', '-2', '-2', '1', '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
-          '1', '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
+          '1', '--plot', out / 'plan_paper.png'])
 
     print(f"\n== 2. simulated quadrotor (MuJoCo) + planner (ROS_DOMAIN_ID="
           f"{env['ROS_DOMAIN_ID']}) ==")

@@ -18,7 +18,8 @@ from swingfree_core.errors import ConfigError
 from swingfree_core.parameter_specs import Param, unknown_names, validate
 from swingfree_core.resources import params_dir
 
-__all__ = ['declare_parameters', 'params_dir', 'default_psi_file']
+__all__ = ['declare_parameters', 'params_dir', 'default_psi_file', 'resolve_psi_file',
+           'DEFAULT_PSI']
 
 
 def declare_parameters(node: Node, spec: dict[str, Param]) -> dict:
@@ -41,5 +42,20 @@ def declare_parameters(node: Node, spec: dict[str, Param]) -> dict:
     return validate(spec, raw)
 
 
+#: The installed psi file used when ``psi_file`` is empty.
+DEFAULT_PSI = 'psi_3d.yaml'
+
+
 def default_psi_file(name: str) -> Path:
     return params_dir() / name
+
+
+def resolve_psi_file(name: str) -> str:
+    """``psi_file`` as a path: empty is :data:`DEFAULT_PSI`; a bare name that is not a file
+    here is looked up among the installed params (``psi_coupled.yaml``)."""
+    if not name:
+        return str(default_psi_file(DEFAULT_PSI))
+    path = Path(name)
+    if not path.exists() and path.parent == Path('.') and default_psi_file(name).exists():
+        return str(default_psi_file(name))
+    return name

@@ -45,7 +45,7 @@ from swingfree_core.planning.psi_file import load_psi_file
 from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
 from .flight_recorder import FlightRecorder
 from .flight_view import FlightView
-from .params import declare_parameters, default_psi_file
+from .params import declare_parameters, resolve_psi_file
 from .pose_intake import PoseIntake
 from .runner import UnexpectedErrors, run_node
 from .stream import FixedRateLoop
@@ -85,12 +85,14 @@ class PlannerNode(Node):
             grid = ActionGrid(step=p['action_step'])
         except ConfigError as exc:
             raise ConfigError(f"parameter 'action_step': {exc}") from None
-        psi_file = p['psi_file'] or str(default_psi_file('psi_3d.yaml'))
+        psi_file = resolve_psi_file(p['psi_file'])
         # A bad parameter, file or trial raises a SwingfreeError: main() prints one line and
         # exits with 2.
         self.value = load_psi_file(psi_file, p['psi_trial'])
         self.planner = GreedyPlanner(self.value, grid,
-                                     PaperModel(self.load, tau=1.0 / self.rate_hz))
+                                     PaperModel(self.load, tau=1.0 / self.rate_hz),
+                                     max_swing_deg=p['max_swing_deg'],
+                                     goal_horizon_m=p['goal_horizon'])
         self.estimator = MocapStateEstimator(
             window=p['velocity_window'],
             clock=MocapClock(future_tolerance=p['mocap_future_tolerance'],

@@ -246,3 +246,58 @@ def test_a_bad_psi_file_stops_the_node_with_one_line(ros, tmp_path):
     assert lines == [f'planner_node: error: {bad}: psi.mean: psi[2] = 0.5 >= 0; every '
                      'component must be negative (Proposition A.1), otherwise the value '
                      'function has no maximum at the goal']
+
+
+def _core_steps(value_file, start, goal, **planner_args) -> int:
+    from swingfree_core.dynamics.models import PaperModel
+    from swingfree_core.planning.greedy import GreedyPlanner, rollout
+    from swingfree_core.planning.psi_file import load_psi_file
+    from swingfree_core.resources import params_dir
+    planner = GreedyPlanner(load_psi_file(params_dir() / value_file), model=PaperModel(),
+                            **planner_args)
+    state = np.zeros((1, 10))
+    state[0, :3] = np.subtract(start, goal)
+    return int(rollout(planner, PaperModel(), state).steps[0])
+
+
+def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away(system, ros,
+                                                                                 tmp_path):
+    probe, _, _ = system
+    start, goal = (-1.5, 1.5, 0.8), (0.5, -0.5, 1.2)
+    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    paper = probe.request(goal, start=start)
+    assert abs(len(paper.poses) - 1 - _core_steps('psi_3d.yaml', start, goal)) <= 2
+    import yaml
+
+    from swingfree_core.resources import params_dir
+    preset = yaml.safe_load((params_dir() / 'planner_coupled.yaml').read_text())
+    sim = NodeProcess('sim_vehicle', '/p', {'initial_position': HOME}, tmp_path / 'sim.log')
+    coupled_node = NodeProcess('planner_node', '/p',
+                               preset['swingfree_planner']['ros__parameters'],
+                               tmp_path / 'planner.log')
+    other = Probe('/p')
+    try:
+        assert other.spin_until(lambda: len(other.setpoints) > 5, 20.0), coupled_node.output()
+        coupled = other.request(goal, start=start)
+        expected = _core_steps('psi_coupled.yaml', start, goal, max_swing_deg=10.0,
+                               goal_horizon_m=6.0)
+        assert abs(len(coupled.poses) - 1 - expected) <= 2
+        assert len(paper.poses) > len(coupled.poses) + 25, 'the coupled plan is faster'
+    finally:
+        other.destroy_node()
+        sim.stop()
+        assert coupled_node.stop() == 0, coupled_node.output()
+
+
+@pytest.mark.parametrize('params, message', [
+    ({'max_swing_deg': -1.0}, "parameter 'max_swing_deg' = -1 is out of range"),
+    ({'goal_horizon': 'far'}, "parameter 'goal_horizon'"),
+    ({'psi_file': 'psi_none.yaml'}, 'psi_none.yaml: psi file not found'),
+])
+def test_a_bad_budget_horizon_or_preset_stops_the_node_with_one_line(ros, tmp_path, params,
+                                                                     message):
+    proc = NodeProcess('planner_node', '/badp', params, tmp_path / 'out.log')
+    proc.proc.wait(30)
+    assert proc.proc.returncode == 2
+    lines = [line for line in proc.output().splitlines() if line.strip()]
+    assert len(lines) == 1 and message in lines[0], lines

@@ -51,9 +51,11 @@ def plot_trajectory(path: str | Path, states: np.ndarray, actions: np.ndarray, t
     _save(fig, path)
 
 
-def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> None:
+def plot_convergence(path: str | Path, histories: np.ndarray, title: str,
+                     features: str = 'paper') -> None:
     """|psi| over iterations, mean +- 2 std over trials (the paper's Fig. 4), and each
-    component's mean on a log scale. ``histories`` has shape (trials, iterations + 1, 4)."""
+    component's mean magnitude on a log scale. ``histories`` has shape
+    (trials, iterations + 1, k), k = 4 (paper features) or 13 (coupled)."""
     plt = _pyplot()
     norms = np.linalg.norm(histories, axis=-1)
     mean, std = norms.mean(axis=0), norms.std(axis=0)
@@ -66,13 +68,20 @@ def plot_convergence(path: str | Path, histories: np.ndarray, title: str) -> Non
     ax1.set_title(f'{title}: |psi| over {histories.shape[0]} trials')
     ax1.legend()
     ax1.grid(True, alpha=0.3)
-    for j, name in enumerate(('psi1 (|p|^2)', 'psi2 (|v|^2)', 'psi3 (|eta|^2)',
-                              'psi4 (|eta_dot|^2)')):
-        ax2.semilogy(k[1:], -histories[:, 1:, j].mean(axis=0), label=name)
+    if features == 'coupled':
+        from ..planning.coupled_value import COUPLED_FEATURES
+        names = [f'psi{j + 1} ({n})' for j, n in enumerate(COUPLED_FEATURES)]
+    else:
+        names = ['psi1 (|p|^2)', 'psi2 (|v|^2)', 'psi3 (|eta|^2)', 'psi4 (|eta_dot|^2)']
+    for j, name in enumerate(names):
+        ax2.semilogy(k[1:], np.abs(histories[:, 1:, j].mean(axis=0)), label=name)
+    final = np.abs(histories[:, -1].mean(axis=0))
+    if np.any(final > 0):  # the first iterates' near-zero cross terms would set the scale
+        ax2.set_ylim(bottom=0.1 * final[final > 0].min())
     ax2.set_xlabel('iteration')
-    ax2.set_ylabel('-psi_i (mean over trials)')
+    ax2.set_ylabel('|psi_i| (mean over trials)')
     ax2.set_title('components')
-    ax2.legend(fontsize=8)
+    ax2.legend(fontsize=7 if len(names) > 4 else 8, ncol=2 if len(names) > 4 else 1)
     ax2.grid(True, alpha=0.3, which='both')
     _save(fig, path)
 

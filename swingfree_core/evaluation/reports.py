@@ -1,6 +1,7 @@
 """``swingfree evaluate --experiment NAME``: run an experiment, write its tables and figures.
 
-Experiments: ``table2``, ``baselines``, ``trajectories``, ``waypoints``, ``disturbances``.
+Experiments: ``table2``, ``baselines``, ``trajectories``, ``waypoints``, ``disturbances``,
+``front``.
 Each writes ``NAME.md`` and ``NAME.json`` (and PNG figures) into the output directory and
 returns what it wrote in the JSON, for ``--json``. Deterministic given the seed.
 """
@@ -145,6 +146,13 @@ def _disturbances(args, out: Path, progress) -> dict:
                               plant=args.plant)
 
 
+def _front(args, out: Path, progress) -> dict:
+    from .front_report import front_report
+    return front_report(load_psi(args.psi_3d)['mean'], load_psi(args.psi_coupled)['mean'],
+                        args.start_sets, args.simulators, out, seed=args.seed,
+                        trials=args.trials, progress=progress)
+
+
 def _disturbance_jobs(args) -> int:
     from .disturbance_report import JOBS
     return JOBS
@@ -155,7 +163,8 @@ EXPERIMENTS = {'table2': (_table2, lambda a: len(a.start_sets) * len(a.simulator
                'baselines': (_baselines, lambda a: len(a.simulators)),
                'trajectories': (_trajectories, lambda a: 1),
                'waypoints': (_waypoints, lambda a: 1),
-               'disturbances': (_disturbances, _disturbance_jobs)}
+               'disturbances': (_disturbances, _disturbance_jobs),
+               'front': (_front, lambda a: len(a.start_sets) * len(a.simulators))}
 
 
 def run_experiment(name: str, args, out: Path, progress=None) -> dict:

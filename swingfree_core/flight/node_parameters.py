@@ -14,8 +14,9 @@ from ..parameter_specs import Param
 __all__ = ['PLANNER_PARAMETERS', 'SIM_VEHICLE_PARAMETERS']
 
 PLANNER_PARAMETERS = {
-    'psi_file': Param('', 'psi file (YAML) of the learned value function; empty: the installed '
-                          'params/psi_3d.yaml', 'str'),
+    'psi_file': Param('', 'psi file (YAML) of the learned value function, a path or the name of '
+                          "an installed one (psi_3d.yaml, the paper's; psi_coupled.yaml); "
+                          'empty: the installed psi_3d.yaml', 'str'),
     'psi_trial': Param('mean', "which psi of the file: 'mean' or a trial index", 'trial'),
     'cable_length': Param(d.CABLE_LENGTH_M, 'cable length from attachment point to load '
                                             'centre [m]', minimum=0.05, maximum=10.0),
@@ -59,6 +60,14 @@ PLANNER_PARAMETERS = {
                        'str', choices=('closed_loop', 'open_loop')),
     'swing_limit': Param(30.0, 'closed loop: a measured swing beyond this aborts to a hold [deg]',
                          minimum=1.0, maximum=80.0),
+    'max_swing_deg': Param(0.0, 'swing budget: every greedy action keeps the predicted swing '
+                                '(free-pendulum amplitude of the next state) within this while '
+                                "some action can; 0: none (the paper's rule) [deg]",
+                           minimum=0.0, maximum=80.0),
+    'goal_horizon': Param(0.0, 'plans aim at most this far along the line to the goal, so a '
+                               'far goal is approached at a speed the plan can brake from; '
+                               "0: at the goal (the paper's rule) [m]", minimum=0.0,
+                          maximum=1e4),
     'swing_feedback_gain': Param(d.SWING_FEEDBACK_GAIN, 'closed loop: how much of the measured '
                                  "swing's disagreement with the model's prediction is taken in "
                                  'each tick; 1: every measurement as it is', minimum=0.001,

@@ -26,6 +26,7 @@ import numpy as np
 from ..dynamics.protocol import Dynamics
 from ..errors import ConfigError
 from .actions import ActionGrid
+from .coupled_value import CoupledValue
 from .value import PsiBatch, ValueFunction
 
 __all__ = ['affine_decomposition', 'exact_grid_argmax', 'brute_force_argmax', 'quadratic_form']
@@ -49,15 +50,23 @@ def affine_decomposition(model, states: np.ndarray) -> tuple[np.ndarray, np.ndar
     return c, np.stack(cols, axis=-1)
 
 
-def quadratic_form(value: ValueFunction | PsiBatch, c: np.ndarray, B: np.ndarray):
+def quadratic_form(value, c: np.ndarray, B: np.ndarray):
     """``Q`` (N, 3, 3) and ``a*`` (N, 3) with ``V(c + B a) = const - (a-a*)^T Q (a-a*)``.
 
-    ``Q`` is positive definite when psi < 0 (the p and v blocks of ``B`` have full rank).
-    ``value`` holds one psi (4,) for all states or one per state (:class:`PsiBatch`).
+    ``Q`` is positive definite when the value's quadratic form is negative definite (the p and
+    v blocks of ``B`` have full rank). ``value`` holds one quadratic form for all states or one
+    per state (:class:`PsiBatch`): the paper's diagonal ``component_weights`` (10,) or (N, 10),
+    or a full ``weight_matrix`` (10, 10).
     """
-    w = np.broadcast_to(value.component_weights, c.shape)
-    H = np.einsum('nji,nj,njk->nik', B, w, B)
-    g = np.einsum('nji,nj,nj->ni', B, w, c)
+    if hasattr(value, 'component_weights'):
+        w = np.broadcast_to(value.component_weights, c.shape)
+        H = np.einsum('nji,nj,njk->nik', B, w, B)
+        g = np.einsum('nji,nj,nj->ni', B, w, c)
+    else:
+        W = value.weight_matrix
+        WB = np.einsum('jk,nkl->njl', W, B)
+        H = np.einsum('nji,njl->nil', B, WB)
+        g = np.einsum('nji,nj->ni', WB, c)
     Q = -H
     a_star = np.linalg.solve(Q, g[..., None])[..., 0]
     return Q, a_star
@@ -123,8 +132,8 @@ def _condition_on_fixed_axis(Qu, u, lo, hi, axis: int):
     return Qu, u
 
 
-def exact_grid_argmax(value: ValueFunction | PsiBatch, grid: ActionGrid, model: Dynamics,
-                      states: np.ndarray) -> np.ndarray:
+def exact_grid_argmax(value: ValueFunction | CoupledValue | PsiBatch, grid: ActionGrid,
+                      model: Dynamics, states: np.ndarray) -> np.ndarray:
     """Exact grid maximizer of ``V(model.step(s, a))``; grid indices, shape (N, 3), int64."""
     c, B = affine_decomposition(model, np.atleast_2d(states))
     Q, a_star = quadratic_form(value, c, B)
@@ -177,8 +186,9 @@ def exact_grid_argmax(value: ValueFunction | PsiBatch, grid: ActionGrid, model: 
     return idx.astype(np.int64)
 
 
-def brute_force_argmax(value: ValueFunction | PsiBatch, grid: ActionGrid, model: Dynamics,
-                       states: np.ndarray, chunk_size: int = 1 << 16) -> np.ndarray:
+def brute_force_argmax(value: ValueFunction | CoupledValue | PsiBatch, grid: ActionGrid,
+                       model: Dynamics, states: np.ndarray, chunk_size: int = 1 << 16
+                       ) -> np.ndarray:
     """Reference maximizer: every grid action stepped through ``model``; indices (N, 3).
 
     Works through (states x actions) blocks of at most ``chunk_size`` pairs, so memory stays

@@ -15,26 +15,25 @@ __all__ = ['quadratic_from_affine', 'exact_grid_argmax_one']
 _RADIUS_SLACK = 1e-9
 
 
-def quadratic_from_affine(c, B, weights, lower, step):
+def quadratic_from_affine(c, B, terms, lower, step):
     """``Qu`` (3x3 lists) and ``u*`` (3,) in grid-index units for ``V(c + B a)``.
 
-    ``c``: 10 floats, ``B``: 10 rows of 3 floats, ``weights``: the 10 component weights of psi,
-    ``lower``: the grid's minimum (3,), ``step``: its spacing. Maximizing ``V`` is minimizing
-    ``(u - u*)^T Qu (u - u*)`` over integer grid indices ``u``.
+    ``c``: 10 floats, ``B``: 10 rows of 3 floats, ``terms``: the value function's quadratic
+    form ``V(s) = sum w s_i s_j`` as ``(i, j, w)`` triples (both orders of an off-diagonal
+    pair), ``lower``: the grid's minimum (3,), ``step``: its spacing. Maximizing ``V`` is
+    minimizing ``(u - u*)^T Qu (u - u*)`` over integer grid indices ``u``.
     """
     H = [[0.0] * 3 for _ in range(3)]
     g = [0.0, 0.0, 0.0]
-    for j in range(10):
-        w, row, cj = weights[j], B[j], c[j]
-        if w == 0.0:
-            continue
+    for a, b, w in terms:
+        row_a, row_b, cb = B[a], B[b], c[b]
         for i in range(3):
-            wi = w * row[i]
+            wi = w * row_a[i]
             if wi == 0.0:
                 continue
-            g[i] += wi * cj
+            g[i] += wi * cb
             for k in range(3):
-                H[i][k] += wi * row[k]
+                H[i][k] += wi * row_b[k]
     s2 = step * step
     Q = [[-H[i][k] for k in range(3)] for i in range(3)]
     a_star = _solve3(Q, g)

@@ -8,6 +8,7 @@ the paper model as simulator the two coincide. A trajectory stops at arrival (se
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,12 +16,19 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2, ACTION_STEP_M_S2, MAX_DURATION_S, TAU_S
 from ..dynamics.models import PaperModel
 from ..dynamics.protocol import Dynamics
-from ..dynamics.state import STATE_DIM, swing_deg
+from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, swing_deg
 from ..errors import ConfigError
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule
+from .coupled_value import CoupledValue
+from .swing_budget import (
+    brute_force_budget_argmax,
+    budget_quadratic,
+    constrained_argmax_one,
+    effective_budget2,
+)
 from .value import PsiBatch, ValueFunction
 
 __all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
@@ -38,19 +46,42 @@ class GreedyPlanner:
     grid : action set, default the fine (-3:0.05:3)^3
     model : planning model, must be affine in the action for ``method='exact'``
     method : ``exact`` (fast exact grid argmax) or ``brute`` (full enumeration)
+    max_swing_deg : swing budget [deg]: every action keeps the predicted swing of the next
+        state within it while some action can (:mod:`.swing_budget`); 0: none
+    goal_horizon_m : aim at most this far [m] along the line to the goal; 0: at the goal
     """
 
-    def __init__(self, value: ValueFunction | PsiBatch, grid: ActionGrid = FINE_GRID,
-                 model: Dynamics | None = None, method: str = 'exact') -> None:
+    def __init__(self, value: ValueFunction | CoupledValue | PsiBatch,
+                 grid: ActionGrid = FINE_GRID, model: Dynamics | None = None,
+                 method: str = 'exact', max_swing_deg: float = 0.0,
+                 goal_horizon_m: float = 0.0) -> None:
         if method not in ('exact', 'brute'):
             raise ConfigError(f"method must be 'exact' or 'brute', got {method!r}")
+        if not (math.isfinite(max_swing_deg) and max_swing_deg >= 0.0):
+            raise ConfigError(f'max_swing_deg must be a number >= 0 (0: no budget), got '
+                              f'{max_swing_deg!r}')
+        if not (math.isfinite(goal_horizon_m) and goal_horizon_m >= 0.0):
+            raise ConfigError(f'goal_horizon_m must be a number >= 0 (0: none), got '
+                              f'{goal_horizon_m!r}')
+        self.goal_horizon_m = float(goal_horizon_m)
         self.value = value
         self.grid = grid
         self.model: Dynamics = model if model is not None else PaperModel()
         self.method = method
-        self._weights = None if self.batched else value.component_weights.tolist()
+        self.max_swing_deg = float(max_swing_deg)
+        self._budget2 = math.radians(max_swing_deg) ** 2 if max_swing_deg > 0 else None
+        if self._budget2 is not None and not hasattr(self.model, 'affine_one'):
+            raise ConfigError('a swing budget needs a planning model affine in the action')
+        load = getattr(self.model, 'load', None)
+        # omega^2 = g / L of the planning model's pendulum [1/s^2] (the budget's amplitude).
+        self._omega2: float = load.gravity / load.cable_length if load is not None else 1.0
+        self._terms = None if isinstance(value, PsiBatch) else value.weight_terms
         self._lower = grid.lower.tolist()
         self._counts = [int(n) for n in grid.counts]
+        #: Steps planned so far on which no action could keep the budget (the fallback ran).
+        self.budget_exceeded_steps = 0
+        self._hint: tuple[int, int, int] | None = None
+        self._lam: float | None = None
 
     @property
     def batched(self) -> bool:
@@ -68,8 +99,29 @@ class GreedyPlanner:
             value = value.take(np.arange(len(states)) if rows is None else rows)
         elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
             return self.grid.values(np.array([self.action_index_one(states[0])]))
+        if self.goal_horizon_m > 0.0:
+            states = _within_horizon(states, self.goal_horizon_m)
         solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
-        return self.grid.values(solve(value, self.grid, self.model, states))
+        idx = solve(value, self.grid, self.model, states)
+        if self._budget2 is not None:
+            idx = self._within_budget(value, states, idx)
+        return self.grid.values(idx)
+
+    def _within_budget(self, value, states: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """Replace the rows whose action breaks the budget by the constrained solution."""
+        nxt = self.model.step(states, self.grid.values(idx))
+        amp2 = np.sum(nxt[:, ETA] ** 2, axis=1) + np.sum(nxt[:, ETA_DOT] ** 2, axis=1) \
+            / self._omega2
+        for n in np.flatnonzero(amp2 > self._budget2):
+            if self.method == 'brute':
+                one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
+                idx[n] = brute_force_budget_argmax(one, self.grid, self.model, states[n],
+                                                   math.radians(self.max_swing_deg))[0]
+                continue
+            terms = value.take(np.array([n])).rows_terms()[0] if isinstance(value, PsiBatch) \
+                else value.weight_terms
+            idx[n] = self._solve_one(states[n], terms)[0]
+        return idx
 
     def action_index_one(self, state) -> tuple[int, int, int]:
         """Grid index of the greedy action for one state, by the plain-float exact solver."""
@@ -77,9 +129,58 @@ class GreedyPlanner:
 
     def _choose_one(self, state):
         """(grid index, c, B) for one state, ``c + B a`` being the planning model's next state."""
+        return self._solve_one(state, self._terms)
+
+    def _solve_one(self, state, terms):
+        shift = self._horizon_shift(state)
+        if shift is not None:
+            state = [state[0] + shift[0], state[1] + shift[1], state[2] + shift[2]] + \
+                [float(x) for x in state[3:]]
         c, B = self.model.affine_one(state)  # type: ignore[attr-defined]
-        Qu, u = quadratic_from_affine(c, B, self._weights, self._lower, self.grid.step)
-        return exact_grid_argmax_one(Qu, u, self._counts), c, B
+        Qu, u = quadratic_from_affine(c, B, terms, self._lower, self.grid.step)
+        if self._budget2 is None:
+            idx = exact_grid_argmax_one(Qu, u, self._counts)
+        else:
+            K, k, k0 = budget_quadratic(c, B, self._lower, self.grid.step, self._omega2)
+            # Beyond the budget (a start or a knock), the swing may not grow: the value,
+            # which damps it, chooses among the actions that keep it from growing.
+            budget2 = effective_budget2(state, self._budget2, self._omega2)
+            idx, feasible, self._lam = constrained_argmax_one(
+                Qu, u, self._counts, K, k, k0, budget2, self._hint, self._lam)
+            feasible = feasible and budget2 <= self._budget2
+            self._hint = idx
+            if not feasible:
+                self.budget_exceeded_steps += 1
+        if shift is not None:  # c is the next state of the true position again
+            c = [c[0] - shift[0], c[1] - shift[1], c[2] - shift[2]] + c[3:]
+        return idx, c, B
+
+    def _horizon_shift(self, state):
+        """The position offset that puts the goal at most ``goal_horizon_m`` away, or None.
+
+        A quadratic value asks for a speed that grows with the distance; far from the goal
+        that is more than the actions (or the swing budget) can brake from in time, and the
+        plan overshoots. Aiming at a point on the way, no further than the horizon, keeps the
+        speed to what the value asks at that distance.
+        """
+        if self.goal_horizon_m <= 0.0:
+            return None
+        x, y, z = float(state[0]), float(state[1]), float(state[2])
+        d = math.sqrt(x * x + y * y + z * z)
+        if d <= self.goal_horizon_m:
+            return None
+        f = self.goal_horizon_m / d - 1.0
+        return (x * f, y * f, z * f)
+
+
+def _within_horizon(states: np.ndarray, horizon: float) -> np.ndarray:
+    """States with the goal moved to at most ``horizon`` [m] away (see
+    :meth:`GreedyPlanner._horizon_shift`)."""
+    d = np.linalg.norm(states[:, :3], axis=1)
+    scale = np.where(d > horizon, horizon / np.maximum(d, 1e-300), 1.0)
+    out = states.copy()
+    out[:, :3] *= scale[:, None]
+    return out
 
 
 @dataclass

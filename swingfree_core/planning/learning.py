@@ -8,6 +8,13 @@ cost). Deviations from the paper and the reasons are in ``docs/method.md``:
 
 * the fit is constrained to ``psi <= 0`` (Proposition A.1 demands it of the result);
 * a trial's psi is the mean of the iterates over the last ``tail_fraction`` of iterations.
+
+The same loop learns the coupled value function (``features: coupled``,
+:mod:`swingfree_core.planning.coupled_value`) from a quadratic reward, fitted with both
+quadratic forms negative semidefinite. Its maximization can be ``continuous``: the concave
+quadratic's own maximizer over unbounded actions, in closed form. Its sampling box is kept
+small enough that this maximizer mostly lies inside the action bounds, so the value learned
+is that of the unsaturated problem, which the greedy planner then projects onto the grid.
 """
 
 from __future__ import annotations
@@ -26,7 +33,14 @@ from ..dynamics.state import STATE_DIM, LoadParams
 from ..errors import ConfigError
 from ..yaml_io import load_yaml
 from .actions import ActionGrid
-from .argmax import brute_force_argmax, exact_grid_argmax
+from .argmax import affine_decomposition, brute_force_argmax, exact_grid_argmax, quadratic_form
+from .coupled_value import (
+    N_COUPLED,
+    CoupledValue,
+    QuadraticReward,
+    coupled_features,
+    fit_negative_definite,
+)
 from .value import Reward, ValueFunction, features
 
 __all__ = ['TrainingConfig', 'TrialResult', 'run_trial', 'train', 'fit_psi']
@@ -48,8 +62,12 @@ class TrainingConfig:
     samples_growth : extra samples per iteration (0: constant)
     fit : ``nonpositive`` (least squares with psi <= 0) or ``unconstrained``
     tail_fraction : the trial's psi is the mean of the last fraction of iterates
-    reward : reward constants
+    reward : reward constants (:class:`Reward` for the paper's features,
+        :class:`QuadraticReward` for the coupled ones)
     load : cable and gravity of the planning model
+    features : ``paper`` (4 squared norms) or ``coupled`` (13, with cross terms)
+    maximize : ``grid`` (exact max over ``actions``) or ``continuous`` (the unbounded
+        maximizer; coupled features only)
     """
 
     name: str = '3d'
@@ -63,10 +81,27 @@ class TrainingConfig:
     samples_growth: float = 1.8
     fit: str = 'nonpositive'
     tail_fraction: float = 0.5
-    reward: Reward = field(default_factory=Reward)
+    reward: Reward | QuadraticReward = field(default_factory=Reward)
     load: LoadParams = field(default_factory=LoadParams)
+    features: str = 'paper'
+    maximize: str = 'grid'
 
     def __post_init__(self) -> None:
+        fits = {'paper': ('nonpositive', 'unconstrained'), 'coupled': ('negative_definite',)}
+        if self.features not in fits:
+            raise ConfigError(f"training config: features = {self.features!r} must be 'paper' "
+                              "or 'coupled'")
+        if self.fit not in fits[self.features]:
+            raise ConfigError(f'training config: fit = {self.fit!r} does not suit features '
+                              f'{self.features!r}: use one of {list(fits[self.features])}')
+        if self.maximize not in ('grid', 'continuous') or \
+                (self.maximize == 'continuous' and self.features != 'coupled'):
+            raise ConfigError(f"training config: maximize = {self.maximize!r} must be 'grid', "
+                              "or 'continuous' with the coupled features")
+        reward_type = QuadraticReward if self.features == 'coupled' else Reward
+        if not isinstance(self.reward, reward_type):
+            raise ConfigError(f'training config: the {self.features} features need a '
+                              f'{reward_type.__name__}')
         checks = [('gamma', self.gamma, 0.0 < self.gamma < 1.0, 'between 0 and 1 (exclusive)'),
                   ('iterations', self.iterations, self.iterations >= 1, 'at least 1'),
                   ('trials', self.trials, self.trials >= 1, 'at least 1'),
@@ -102,16 +137,29 @@ class TrainingConfig:
                 + [float(x) * unit[box['swing_rate_unit']] for x in side['swing_rate']])
 
         samples = doc['samples']
+        features = str(doc.get('features', 'paper'))
+        reward_spec = doc.get('reward', {})
         return cls(
             name=str(doc['name']), gamma=float(doc['gamma']),
             actions=ActionGrid.from_dict(doc['actions']),
             box_min=box_vector(box['min']), box_max=box_vector(box['max']),
             iterations=int(doc['iterations']), trials=int(doc['trials']),
             samples_initial=int(samples['initial']), samples_growth=float(samples['growth']),
-            fit=str(doc.get('fit', 'nonpositive')),
+            fit=str(doc.get('fit', 'nonpositive' if features == 'paper'
+                                else 'negative_definite')),
             tail_fraction=float(doc.get('tail_fraction', 0.5)),
-            reward=_reward_from_dict(doc.get('reward', {})),
-            load=LoadParams(**doc.get('load', {})))
+            reward=_quadratic_reward(reward_spec) if features == 'coupled'
+            else _reward_from_dict(reward_spec),
+            load=LoadParams(**doc.get('load', {})), features=features,
+            maximize=str(doc.get('maximize', 'grid')))
+
+
+def _quadratic_reward(spec: dict) -> QuadraticReward:
+    known = set(QuadraticReward.__dataclass_fields__)
+    unknown = sorted(set(spec) - known)
+    if unknown:
+        raise ConfigError(f'unknown reward key(s) {unknown}; known: {sorted(known)}')
+    return QuadraticReward(**{k: float(v) for k, v in spec.items()})
 
 
 def _reward_from_dict(spec: dict) -> Reward:
@@ -130,7 +178,7 @@ def _reward_from_dict(spec: dict) -> Reward:
 
 @dataclass
 class TrialResult:
-    """Outcome of one trial: ``psi`` (4,) and the iterate history (iterations + 1, 4)."""
+    """Outcome of one trial: ``psi`` (k,) and the iterate history (iterations + 1, k)."""
 
     psi: np.ndarray
     history: np.ndarray
@@ -154,11 +202,22 @@ def fit_psi(F: np.ndarray, y: np.ndarray, fit: str) -> np.ndarray:
 
 
 def _max_next_value(psi: np.ndarray, config: TrainingConfig, model, states: np.ndarray):
-    """``max_a psi . F(P(s, a))`` for each state, over the configuration's action grid."""
+    """``max_a V_psi(P(s, a))`` for each state: over the configuration's action grid, or over
+    unbounded actions (``maximize: continuous``)."""
     if not np.any(psi):
         return np.zeros(len(states))
-    value = ValueFunction.unchecked(psi)
-    if np.all(psi <= 0) and (psi[0] < 0 or psi[1] < 0):
+    value: CoupledValue | ValueFunction
+    if config.features == 'coupled':
+        value = CoupledValue.unchecked(psi)
+        if config.maximize == 'continuous':
+            c, B = affine_decomposition(model, states)
+            _, a_star = quadratic_form(value, c, B)
+            return value(c + np.einsum('nij,nj->ni', B, a_star))
+        concave = value.negative_definite
+    else:
+        value = ValueFunction.unchecked(psi)
+        concave = bool(np.all(psi <= 0) and (psi[0] < 0 or psi[1] < 0))
+    if concave:
         idx = exact_grid_argmax(value, config.actions, model, states)
     else:
         # A positive component (plain least squares can give one) or no position and
@@ -172,12 +231,15 @@ def run_trial(config: TrainingConfig, seed: int, progress=None) -> TrialResult:
     rng = np.random.default_rng(seed)
     model = PaperModel(config.load)
     lo, hi = np.asarray(config.box_min, float), np.asarray(config.box_max, float)
-    psi = np.zeros(4)
+    coupled = config.features == 'coupled'
+    feature_fn = coupled_features if coupled else features
+    psi = np.zeros(N_COUPLED if coupled else 4)
     iterates = [psi.copy()]
     for k in range(config.iterations):
         states = rng.uniform(lo, hi, size=(config.samples_at(k), STATE_DIM))
         y = config.reward(states) + config.gamma * _max_next_value(psi, config, model, states)
-        psi = fit_psi(features(states), y, config.fit)
+        F = feature_fn(states)
+        psi = fit_negative_definite(F, y, psi) if coupled else fit_psi(F, y, config.fit)
         iterates.append(psi.copy())
         if progress is not None:
             progress(1)

@@ -107,6 +107,9 @@ def check_psi(psi, where: str) -> np.ndarray:
 class ValueFunction:
     """``V(s) = psi . F(s)`` with every ``psi_i < 0`` (checked)."""
 
+    n_features = 4
+    kind = 'paper'
+
     def __init__(self, psi, source: str = 'psi') -> None:
         self.psi = check_psi(psi, source)
         self.source = source
@@ -123,6 +126,11 @@ class ValueFunction:
     def component_weights(self) -> np.ndarray:
         """psi spread over the 10 state components, shape (10,): ``V = sum w_j s_j^2``."""
         return self.psi[BLOCK_OF_COMPONENT]
+
+    @property
+    def weight_terms(self) -> list[tuple[int, int, float]]:
+        """``V = sum w s_i s_j`` as ``(i, j, w)`` triples (diagonal only), plain floats."""
+        return [(j, j, float(w)) for j, w in enumerate(self.component_weights)]
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
         return features(states) @ self.psi
@@ -155,6 +163,10 @@ class PsiBatch:
     def component_weights(self) -> np.ndarray:
         """(N, 10) weights, see :attr:`ValueFunction.component_weights`."""
         return self.psi[:, BLOCK_OF_COMPONENT]
+
+    def rows_terms(self) -> list[list[tuple[int, int, float]]]:
+        """:attr:`ValueFunction.weight_terms` of each row."""
+        return [[(j, j, float(w)) for j, w in enumerate(row)] for row in self.component_weights]
 
     def __call__(self, states: np.ndarray) -> np.ndarray:
         """Values (N, ...) of states (N, ..., 10), row n under psi n."""

@@ -1,0 +1,79 @@
+"""Planning cost of the coupled planner and its swing budget, side by side with the paper
+preset in the same run.
+
+* one 750-step-capped plan from (-2,-2,1) on the paper model (``rollout``), for the paper
+  preset, the coupled value without a budget, and with budgets of 10 and 6 deg;
+* one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
+  the per-tick cost of the policy;
+* one plan from (-20,-20,15) with the 15 deg budget and the 6 m goal horizon.
+
+Medians over repeats [ms, or us per action]; ratios to the paper preset.
+
+    python bench/coupled_planning.py [--repeats 15]
+"""
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi_file
+
+PARAMS = Path(__file__).resolve().parents[1] / 'params'
+CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0),
+         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0),
+         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 6.0),
+         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 6.0)}
+
+
+def planner(name: str) -> GreedyPlanner:
+    file, budget, horizon = CASES[name]
+    return GreedyPlanner(load_psi_file(PARAMS / file), max_swing_deg=budget,
+                         goal_horizon_m=horizon)
+
+
+def plan_ms(p: GreedyPlanner, start) -> tuple[float, np.ndarray]:
+    state = np.zeros((1, 10))
+    state[0, :3] = start
+    t0 = time.perf_counter()
+    result = rollout(p, PaperModel(), state)
+    return 1e3 * (time.perf_counter() - t0), result.trajectory(0)[0]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--repeats', type=int, default=15)
+    args = ap.parse_args()
+    out: dict = {}
+    for _ in range(args.repeats):  # interleaved, so load changes hit every case alike
+        for name in CASES:
+            ms, states = plan_ms(planner(name), (-2.0, -2.0, 1.0))
+            p = planner(name)
+            t0 = time.perf_counter()
+            for s in states:
+                p.action_index_one(s)
+            tick_us = 1e6 * (time.perf_counter() - t0) / len(states)
+            row = out.setdefault(name, {'plan_ms': [], 'action_us': [], 'steps': len(states) - 1})
+            row['plan_ms'].append(ms)
+            row['action_us'].append(tick_us)
+    far_planner = GreedyPlanner(load_psi_file(PARAMS / 'psi_coupled.yaml'), max_swing_deg=15.0,
+                                goal_horizon_m=6.0)
+    far = [plan_ms(far_planner, (-20.0, -20.0, 15.0))[0]
+           for _ in range(max(3, args.repeats // 3))]
+    base = statistics.median(out['paper preset']['plan_ms'])
+    summary = {name: {'steps': r['steps'], 'plan_ms': round(statistics.median(r['plan_ms']), 2),
+                      'plan_ratio': round(statistics.median(r['plan_ms']) / base, 2),
+                      'action_us': round(statistics.median(r['action_us']), 1),
+                      'action_p_max_us': round(max(r['action_us']), 1)}
+               for name, r in out.items()}
+    summary['coupled, 15 deg, from (-20,-20,15)'] = {'plan_ms': round(statistics.median(far), 1)}
+    print(json.dumps(summary, indent=1))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,113 @@
+"""``swingfree evaluate --experiment front``: the time-against-swing front, its table and
+figures (one per simulator, one panel per start set)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .front import BASELINES, FrontCase, fmt, front_verdict, run_front
+
+__all__ = ['front_report', 'front_cases', 'render_front']
+
+#: Trials per case: random start sets and the noisy simulator average over these.
+TRIALS = {'random': 20, 'noisy': 20, 'mujoco': 4}
+MARKERS = {'paper preset': ('*', 'k'), 'coupled': ('o', 'tab:red'), 'DP': ('s', 'tab:blue'),
+           'ZV': ('^', 'tab:green'), 'ZVD': ('v', 'tab:olive'), 'cubic': ('x', 'tab:gray'),
+           'minimum jerk': ('+', 'tab:purple')}
+
+
+def front_cases(start_sets, simulators, paper_psi, coupled_psi, seed: int = 0,
+                trials: int | None = None) -> list[FrontCase]:
+    cases = []
+    for sim in simulators:
+        for start_set in start_sets:
+            random = start_set.startswith('[')
+            n = trials or (TRIALS['mujoco'] if sim == 'mujoco' and random else
+                           TRIALS['random'] if random else
+                           TRIALS['noisy'] if sim == 'noisy' else 1)
+            cases.append(FrontCase(start_set, sim, n, tuple(map(float, paper_psi)),
+                                   tuple(map(float, coupled_psi)), seed))
+    return cases
+
+
+def _label(row: dict) -> str:
+    if row['method'] == 'coupled':
+        return 'no budget' if row['setting'] == 0 else f"{row['setting']:g} deg"
+    if row['method'] == 'paper preset':
+        return ''
+    return f"{row['setting']:g} s"
+
+
+def _plot(path: Path, rows: list[dict], simulator: str, start_sets) -> None:
+    from .plots import _pyplot, _save
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(start_sets), figsize=(4.6 * len(start_sets), 4.2))
+    axes = np.atleast_1d(axes)
+    for ax, start_set in zip(axes, start_sets):
+        for method, (marker, colour) in MARKERS.items():
+            pts = sorted((r['arrival_time_s'], r['max_swing_deg']) for r in rows
+                         if r['simulator'] == simulator and r['start_set'] == start_set
+                         and r['method'] == method and r['arrival_time_s'] is not None
+                         and r['reached_pct'] > 0)
+            if not pts:
+                continue
+            t, s = zip(*pts)
+            ax.plot(t, s, marker=marker, color=colour, label=method,
+                    linestyle='none' if method == 'paper preset' else '-',
+                    markersize=11 if method == 'paper preset' else 5)
+        ax.set_title(f'{start_set}, {simulator}')
+        ax.set_xlabel('arrival time [s]')
+        ax.set_ylabel('max swing [deg]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    _save(fig, path)
+
+
+def front_report(paper_psi, coupled_psi, start_sets, simulators, out: Path, seed: int = 0,
+                 trials: int | None = None, progress=None) -> dict:
+    cases = front_cases(start_sets, simulators, paper_psi, coupled_psi, seed, trials)
+    return render_front(run_front(cases, progress=progress), start_sets, simulators, out)
+
+
+def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
+    """Write ``front.md``, ``front.json`` and a figure per simulator from the rows."""
+    verdict = front_verdict(rows)
+    files = []
+    lines = ['# Time against swing, every method (`swingfree evaluate --experiment front`)', '',
+             'Arrival time and max swing are means over the trials that arrived; the '
+             'coupled planner at each swing budget, the baselines at each duration.', '']
+    for sim in simulators:
+        png = out / f'front_{sim}.png'
+        _plot(png, rows, sim, start_sets)
+        files.append(str(png))
+        lines += [f'## {sim}', '', f'![front on {sim}]({png.name})', '',
+                  '| start | method | budget / duration | reached % | arrival [s] | '
+                  'max swing [deg] (worst) | residual [deg] |', '|---|---|---|---|---|---|---|']
+        for r in rows:
+            if r['simulator'] != sim:
+                continue
+            lines.append(f"| {r['start_set']} | {r['method']} | {_label(r)} | "
+                         f"{r['reached_pct']:.0f} | {fmt(r['arrival_time_s'])} | "
+                         f"{fmt(r['max_swing_deg'])} ({fmt(r['worst_max_swing_deg'])}) | "
+                         f"{fmt(r['residual_swing_deg'])} |")
+        lines.append('')
+    lines += ['## The coupled planner against DP and ZVD at its own arrival time', '',
+              'Their max swing interpolated between durations at which every trial arrived '
+              '(- where the time is outside that range).', '',
+              '| simulator | start | budget | arrival [s] | coupled [deg] | DP [deg] | '
+              'ZVD [deg] | no more swing |', '|---|---|---|---|---|---|---|---|']
+    for v in verdict:
+        answer = {True: 'yes', False: '**no**', None: '-'}[v['no_more_swing']]
+        lines.append(f"| {v['simulator']} | {v['start_set']} | {_label(v)} | "
+                     f"{fmt(v['arrival_time_s'])} | {fmt(v['max_swing_deg'])} | "
+                     f"{fmt(v['DP'])} | {fmt(v['ZVD'])} | {answer} |")
+    (out / 'front.md').write_text('\n'.join(lines) + '\n')
+    (out / 'front.json').write_text(json.dumps({'rows': rows, 'verdict': verdict}, indent=1))
+    files += [str(out / 'front.md'), str(out / 'front.json')]
+    assert set(BASELINES) <= set(MARKERS)
+    compared = [v for v in verdict if v['no_more_swing'] is not None]
+    return {'rows': len(rows), 'verdict_no_more_swing': sum(v['no_more_swing'] for v in compared),
+            'verdict_compared': len(compared), 'files': files}

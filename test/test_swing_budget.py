@@ -1,0 +1,139 @@
+"""The swing budget: exact on the grid against the brute force, honoured along whole plans,
+and what happens when no action can honour it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swingfree_core.dynamics.models import PaperModel, PendulumModel
+from swingfree_core.errors import ConfigError
+from swingfree_core.planning.actions import ActionGrid
+from swingfree_core.planning.argmax_scalar import quadratic_from_affine
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.swing_budget import (
+    brute_force_budget_argmax,
+    budget_quadratic,
+    constrained_argmax_one,
+)
+from swingfree_core.planning.value import PsiBatch, ValueFunction
+from swingfree_core.resources import params_dir
+
+MODEL = PaperModel()
+PAPER = load_psi_file(params_dir() / 'psi_3d.yaml')
+COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
+OMEGA = math.sqrt(9.81 / 0.62)
+
+
+def states_near_the_budget(n, budget_deg, seed, spread=(0.5, 1.3)):
+    """Random positions and speeds, with a predicted swing around the budget."""
+    rng = np.random.default_rng(seed)
+    s = rng.uniform(-1, 1, (n, 10)) * np.array([3, 3, 3, 2, 2, 2, 0, 0, 0, 0])
+    amp = np.radians(budget_deg) * rng.uniform(*spread, n)
+    d = rng.normal(size=(n, 4))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    s[:, 6:8] = amp[:, None] * d[:, :2]
+    s[:, 8:10] = amp[:, None] * d[:, 2:] * OMEGA
+    return s
+
+
+def amplitude_deg(states):
+    return np.degrees(ArrivalRule().swing_amplitude(states))
+
+
+@pytest.mark.parametrize('value', [PAPER, COUPLED], ids=['paper', 'coupled'])
+@pytest.mark.parametrize('grid', [ActionGrid(step=0.5), ActionGrid(step=0.25)],
+                         ids=['13^3', '25^3'])
+@pytest.mark.parametrize('budget', [2.0, 8.0, 15.0])
+def test_budgeted_choice_is_the_brute_force_one(value, grid, budget):
+    planner = GreedyPlanner(value, grid, max_swing_deg=budget)
+    beyond = infeasible = 0
+    for state in states_near_the_budget(60, budget, seed=int(budget * 10) + grid.size):
+        ours = planner.action_index_one(state)
+        reference, _ = brute_force_budget_argmax(value, grid, MODEL, state,
+                                                 math.radians(budget))
+        assert ours == reference, (state.tolist(), ours, reference)
+        beyond += amplitude_deg(state) > budget
+        # The solver on its own, held to the budget itself: the fallback branch too.
+        c, B = MODEL.affine_one(state)
+        Qu, u = quadratic_from_affine(c, B, value.weight_terms, grid.lower.tolist(), grid.step)
+        K, k, k0 = budget_quadratic(c, B, grid.lower.tolist(), grid.step, OMEGA ** 2)
+        counts = [int(n) for n in grid.counts]
+        fixed, feasible, _ = constrained_argmax_one(Qu, u, counts, K, k, k0,
+                                                    math.radians(budget) ** 2)
+        reference, ref_feasible = brute_force_budget_argmax(
+            value, grid, MODEL, state, math.radians(budget), hold_own_swing=False)
+        assert (fixed, feasible) == (reference, ref_feasible), state.tolist()
+        infeasible += not feasible
+    assert 0 < beyond < 60 and 0 < infeasible < 60, 'every branch must be exercised'
+
+
+def test_budgeted_choice_on_the_fine_grid():
+    for value in (PAPER, COUPLED):
+        planner = GreedyPlanner(value, FINE_GRID, max_swing_deg=6.0)
+        for state in states_near_the_budget(4, 6.0, seed=11, spread=(0.8, 1.05)):
+            ref, _ = brute_force_budget_argmax(value, FINE_GRID, MODEL, state, math.radians(6))
+            assert planner.action_index_one(state) == ref
+
+
+def test_the_batch_path_gives_the_same_budgeted_actions():
+    states = states_near_the_budget(40, 8.0, seed=4)
+    for value in (PAPER, COUPLED):
+        planner = GreedyPlanner(value, ActionGrid(step=0.25), max_swing_deg=8.0)
+        one = np.array([planner.grid.values(planner.action_index_one(s)) for s in states])
+        assert np.array_equal(planner.actions(states), one)
+    batch = GreedyPlanner(PsiBatch(np.repeat(PAPER.psi[None], 40, axis=0)),
+                          ActionGrid(step=0.25), max_swing_deg=8.0)
+    single = GreedyPlanner(PAPER, ActionGrid(step=0.25), max_swing_deg=8.0)
+    assert np.array_equal(batch.actions(states), single.actions(states))
+
+
+@pytest.mark.parametrize('start, budget', [((-2, -2, 1), 10.0), ((1.5, 0.3, -0.8), 4.0),
+                                           ((-20, -20, 15), 15.0), ((0.2, -1.9, 0.0), 2.5)])
+def test_a_plan_never_breaks_the_budget_on_its_own_model(start, budget):
+    for value, horizon in ((PAPER, 0.0), (COUPLED, 6.0)):
+        planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=horizon)
+        state = np.zeros(10)
+        state[:3] = start
+        result = rollout(planner, MODEL, state[None])
+        states, _ = result.trajectory(0)
+        assert result.reached[0]
+        assert planner.budget_exceeded_steps == 0
+        assert amplitude_deg(states).max() <= budget + 1e-9
+        unbudgeted = rollout(GreedyPlanner(value, goal_horizon_m=horizon), MODEL, state[None])
+        if unbudgeted.max_swing_deg()[0] > budget + 0.5:
+            assert result.max_swing_deg()[0] < unbudgeted.max_swing_deg()[0]
+
+
+@pytest.mark.parametrize('simulator, growth', [(MODEL, 1e-9), (PendulumModel(), 0.1)],
+                         ids=['own model', 'pendulum'])
+def test_a_swing_beyond_the_budget_never_grows_and_the_value_brings_it_back(simulator, growth):
+    """On the planning model the predicted swing never grows; on another it may, a little."""
+    state = np.zeros(10)
+    state[:3] = (-1.0, 0.5, 0.3)
+    state[6:8] = np.radians([12.0, -9.0])      # 15 deg, the budget is 5
+    planner = GreedyPlanner(COUPLED, max_swing_deg=5.0)
+    result = rollout(planner, simulator, state[None])
+    states, _ = result.trajectory(0)
+    amp = amplitude_deg(states)
+    back = int(np.argmax(amp <= 5.0 + 1e-6))
+    assert 0 < back < 60, 'back within the budget in about a second'
+    assert np.all(np.diff(amp[:back + 1]) <= growth)
+    assert planner.budget_exceeded_steps >= back - 1
+    assert amp[back:].max() <= 5.0 + 10 * growth, 'and it stays within once back'
+    assert result.reached[0] and result.steps[0] * 0.02 < 5.0
+
+
+@pytest.mark.parametrize('bad', [-1.0, float('nan'), float('inf')])
+def test_a_bad_budget_is_refused(bad):
+    with pytest.raises(ConfigError, match='max_swing_deg must be a number >= 0'):
+        GreedyPlanner(PAPER, max_swing_deg=bad)
+
+
+def test_no_budget_is_the_plain_greedy_rule():
+    states = states_near_the_budget(30, 10.0, seed=9)
+    plain = GreedyPlanner(ValueFunction(PAPER.psi), ActionGrid(step=0.25))
+    zero = GreedyPlanner(ValueFunction(PAPER.psi), ActionGrid(step=0.25), max_swing_deg=0.0)
+    assert np.array_equal(plain.actions(states), zero.actions(states))
