@@ -42,7 +42,7 @@ def main() -> None:
             'noisy_arrival_s_mean': float(np.mean([r[1] for r in reached])) if reached else None,
             'noisy_max_swing_deg_mean': float(np.mean([r[2] for r in runs])),
             'noisy_max_swing_deg_worst': float(np.max([r[2] for r in runs])),
-            **{f'{sim}_{key}': value for sim in ('paper', 'pendulum') for key, value in zip(
+            **{f'{sim}_{key}': figure for sim in ('paper', 'pendulum') for key, figure in zip(
                 ('reached', 'arrival_s', 'max_swing_deg'), fly(value, budget, horizon, sim, 0))}}
     print(json.dumps(out, indent=1))
 
