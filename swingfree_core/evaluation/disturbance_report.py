@@ -16,7 +16,7 @@ from ..planning.value import ValueFunction
 from .disturbances import CASES, COMPARED, EVIDENCE, SINGLE, run_all
 from .flight_sim import fly_waypoints
 
-__all__ = ['disturbance_report', 'JOBS']
+__all__ = ['disturbance_report', 'JOBS', 'fmt']
 
 JOBS = len(CASES) * (2 * len(COMPARED) + len(EVIDENCE))
 PLANTS = {'point': 'tracking vehicle (PD + lag + rigid pendulum)',
@@ -26,7 +26,8 @@ NAMES = {'open_loop': 'open loop', 'closed_loop': 'closed loop', 'dp': 'DP/LQR f
          'closed_loop_window': 'closed loop, least-squares estimator'}
 
 
-def _num(x, digits=2) -> str:
+def fmt(x, digits=2) -> str:
+    """A table cell: ``x`` to ``digits`` decimals, '-' for None."""
     return '-' if x is None else f'{x:.{digits}f}'
 
 
@@ -41,8 +42,8 @@ def _table(rows: list[dict], scenario: str, methods) -> list[str]:
             if r is None:
                 cells.append('')
                 continue
-            cells.append(f"{_num(r['max_swing_deg'])} / **{_num(r['residual_swing_deg'])}** / "
-                         f"{_num(r['arrival_time_s'])} / {_num(r['final_distance_m'], 3)}")
+            cells.append(f"{fmt(r['max_swing_deg'])} / **{fmt(r['residual_swing_deg'])}** / "
+                         f"{fmt(r['arrival_time_s'])} / {fmt(r['final_distance_m'], 3)}")
         lines.append(f'| {case} | ' + ' | '.join(cells) + ' |')
     return lines
 
@@ -109,7 +110,7 @@ def disturbance_report(psi, mission, start, out: Path, workers: int = 2,
     lines += _table(rows, 'single', ('closed_loop',) + EVIDENCE)
     wind = [r for r in rows if r['case'].startswith('wind') and r['scenario'] == 'single']
     lines += ['', 'Swing about the mean angle under the steady wind (the tilt removed): ' +
-              ', '.join(f"{NAMES[r['method']]} {_num(r['residual_about_mean_deg'])}"
+              ', '.join(f"{NAMES[r['method']]} {fmt(r['residual_about_mean_deg'])}"
                         for r in wind) + ' deg.', '',
               '![residual swing per case](disturbances.png)', '',
               '![knock](disturbances_knock.png)', '']

@@ -14,7 +14,6 @@ the rows keep only the trials that arrived for the means.
 
 from __future__ import annotations
 
-import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
@@ -25,7 +24,9 @@ from ..dynamics.models import PaperModel
 from ..dynamics.state import LoadParams, swing_deg
 from ..errors import ConfigError
 from ..planning.arrival import ArrivalRule
+from ..planning.coupled_value import CoupledValue
 from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.value import ValueFunction
 from .baselines import cubic, dp_lqr, execute, minimum_jerk, shaped, zv_shaper, zvd_shaper
 from .experiments import hold, make_simulator, start_states
 
@@ -86,10 +87,8 @@ def _row(case: FrontCase, method: str, setting: float, reached, arrival, max_swi
             if reached.any() else None}
 
 
-def _greedy(case: FrontCase, value, budget: float, horizon: float, starts, sim_factory,
-            load) -> dict:
-    from ..planning.coupled_value import CoupledValue
-    from ..planning.value import ValueFunction
+def _greedy(case: FrontCase, method: str, value, budget: float, horizon: float, starts,
+            sim_factory, load) -> dict:
     arrival_rule = ArrivalRule.for_load(load)
     reached, arrival, max_swing, residual = [], [], [], []
     for n, start in enumerate(starts):
@@ -102,8 +101,6 @@ def _greedy(case: FrontCase, value, budget: float, horizon: float, starts, sim_f
         arrival.append(float(result.arrival_time[0]))
         max_swing.append(float(result.max_swing_deg()[0]))
         residual.append(float(np.max(swing_deg(hold(sim, states[-1])))))
-    method = 'coupled' if isinstance(value, CoupledValue) else 'paper preset'
-    assert isinstance(value, (CoupledValue, ValueFunction))
     return _row(case, method, budget, reached, arrival, max_swing, residual)
 
 
@@ -126,8 +123,6 @@ def _fixed_duration(case: FrontCase, name: str, duration: float, starts, sim_fac
 
 def front_case(case: FrontCase) -> list[dict]:
     """Every method's rows for one case."""
-    from ..planning.coupled_value import CoupledValue
-    from ..planning.value import ValueFunction
     load = LoadParams()
     starts = start_states(case.start_set, case.trials,
                           np.random.default_rng([case.seed, len(case.start_set)]))
@@ -135,11 +130,12 @@ def front_case(case: FrontCase) -> list[dict]:
     def sim_factory(n: int):
         return make_simulator(case.simulator, load, seed=case.seed * 1000 + n)
 
-    rows = [_greedy(case, ValueFunction(case.paper_psi), 0.0, 0.0, starts, sim_factory, load)]
+    rows = [_greedy(case, 'paper preset', ValueFunction(case.paper_psi), 0.0, 0.0, starts,
+                    sim_factory, load)]
     coupled = CoupledValue(case.coupled_psi)
     for budget in case.budgets:
-        rows.append(_greedy(case, coupled, budget, case.goal_horizon_m, starts, sim_factory,
-                            load))
+        rows.append(_greedy(case, 'coupled', coupled, budget, case.goal_horizon_m, starts,
+                            sim_factory, load))
     for name in BASELINES:
         for duration in DURATIONS_S[case.start_set]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)
@@ -193,7 +189,3 @@ def front_verdict(rows: list[dict], against=('DP', 'ZVD')) -> list[dict]:
         out.append(verdict)
     return out
 
-
-def fmt(value, digits: int = 2) -> str:
-    return '-' if value is None or (isinstance(value, float) and math.isnan(value)) else \
-        f'{value:.{digits}f}'

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .front import BASELINES, FrontCase, fmt, front_verdict, run_front
+from .disturbance_report import fmt
+from .front import BASELINES, FrontCase, front_verdict, run_front
 
 __all__ = ['front_report', 'front_cases', 'render_front']
 

@@ -18,7 +18,14 @@ from ..defaults import (
 )
 from ..dynamics.state import ETA, ETA_DOT, LoadParams, P, V
 
-__all__ = ['ArrivalRule']
+__all__ = ['ArrivalRule', 'swing_amplitude_sq']
+
+
+def swing_amplitude_sq(states: np.ndarray, omega2: float) -> np.ndarray:
+    """Squared free-pendulum swing amplitude [rad^2], ``|eta|^2 + |eta_dot|^2 / omega^2``,
+    shape (...,), of states (..., 10); ``omega2 = g / L`` [1/s^2]."""
+    s = np.asarray(states, float)
+    return np.sum(s[..., ETA] ** 2, axis=-1) + np.sum(s[..., ETA_DOT] ** 2, axis=-1) / omega2
 
 
 @dataclass(frozen=True)
@@ -45,10 +52,7 @@ class ArrivalRule:
 
     def swing_amplitude(self, states: np.ndarray) -> np.ndarray:
         """Free-pendulum swing amplitude [rad], shape (...,)."""
-        s = np.asarray(states, float)
-        omega2 = self.gravity / self.cable_length
-        return np.sqrt(np.sum(s[..., ETA] ** 2, axis=-1)
-                       + np.sum(s[..., ETA_DOT] ** 2, axis=-1) / omega2)
+        return np.sqrt(swing_amplitude_sq(states, self.gravity / self.cable_length))
 
     def arrived_one(self, state) -> bool:
         """:meth:`arrived` for one state given as 10 floats."""

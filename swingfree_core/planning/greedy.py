@@ -16,12 +16,12 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2, ACTION_STEP_M_S2, MAX_DURATION_S, TAU_S
 from ..dynamics.models import PaperModel
 from ..dynamics.protocol import Dynamics
-from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, swing_deg
+from ..dynamics.state import STATE_DIM, swing_deg
 from ..errors import ConfigError
 from .actions import ActionGrid
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
-from .arrival import ArrivalRule
+from .arrival import ArrivalRule, swing_amplitude_sq
 from .coupled_value import CoupledValue
 from .swing_budget import (
     brute_force_budget_argmax,
@@ -109,18 +109,14 @@ class GreedyPlanner:
 
     def _within_budget(self, value, states: np.ndarray, idx: np.ndarray) -> np.ndarray:
         """Replace the rows whose action breaks the budget by the constrained solution."""
-        nxt = self.model.step(states, self.grid.values(idx))
-        amp2 = np.sum(nxt[:, ETA] ** 2, axis=1) + np.sum(nxt[:, ETA_DOT] ** 2, axis=1) \
-            / self._omega2
+        amp2 = swing_amplitude_sq(self.model.step(states, self.grid.values(idx)), self._omega2)
         for n in np.flatnonzero(amp2 > self._budget2):
+            one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
             if self.method == 'brute':
-                one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
                 idx[n] = brute_force_budget_argmax(one, self.grid, self.model, states[n],
                                                    math.radians(self.max_swing_deg))[0]
-                continue
-            terms = value.take(np.array([n])).rows_terms()[0] if isinstance(value, PsiBatch) \
-                else value.weight_terms
-            idx[n] = self._solve_one(states[n], terms)[0]
+            else:
+                idx[n] = self._solve_one(states[n], one.weight_terms)[0]
         return idx
 
     def action_index_one(self, state) -> tuple[int, int, int]:

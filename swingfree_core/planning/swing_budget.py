@@ -41,6 +41,7 @@ import math
 import numpy as np
 
 from .argmax_scalar import _q, _solve3, exact_grid_argmax_one, quadratic_from_affine
+from .arrival import swing_amplitude_sq
 
 __all__ = ['budget_quadratic', 'constrained_argmax_one', 'brute_force_budget_argmax',
            'effective_budget2',
@@ -337,7 +338,7 @@ def brute_force_budget_argmax(value, grid, model, state, max_swing_rad: float,
     actions = np.concatenate(list(grid.chunks(1 << 20)))
     nxt = model.step(np.asarray(state, float)[None, :], actions)
     omega2 = model.load.gravity / model.load.cable_length
-    amp2 = np.sum(nxt[:, 6:8] ** 2, axis=1) + np.sum(nxt[:, 8:10] ** 2, axis=1) / omega2
+    amp2 = swing_amplitude_sq(nxt, omega2)
     values = value(nxt)
     budget2 = max_swing_rad ** 2
     if hold_own_swing:

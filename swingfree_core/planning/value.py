@@ -164,10 +164,6 @@ class PsiBatch:
         """(N, 10) weights, see :attr:`ValueFunction.component_weights`."""
         return self.psi[:, BLOCK_OF_COMPONENT]
 
-    def rows_terms(self) -> list[list[tuple[int, int, float]]]:
-        """:attr:`ValueFunction.weight_terms` of each row."""
-        return [[(j, j, float(w)) for j, w in enumerate(row)] for row in self.component_weights]
-
     def __call__(self, states: np.ndarray) -> np.ndarray:
         """Values (N, ...) of states (N, ..., 10), row n under psi n."""
         f = features(states)
