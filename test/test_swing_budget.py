@@ -11,7 +11,7 @@ from swingfree_core.errors import ConfigError
 from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.argmax_scalar import quadratic_from_affine
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout, within_goal_horizon
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.planning.swing_budget import (
     brute_force_budget_argmax,
@@ -76,6 +76,34 @@ def test_budgeted_choice_on_the_fine_grid():
         for state in states_near_the_budget(4, 6.0, seed=11, spread=(0.8, 1.05)):
             ref, _ = brute_force_budget_argmax(value, FINE_GRID, MODEL, state, math.radians(6))
             assert planner.action_index_one(state) == ref
+
+
+@pytest.mark.parametrize('start, budget', [((-20, -20, 15), 15.0), ((6, -4, -5), 8.0),
+                                           ((-2, -2, 1), 6.0)])
+def test_budgeted_plans_are_exact_where_the_box_binds(start, budget):
+    """Along whole plans the warm-started solver meets grid bounds (far goals ask for more
+    than 3 m/s^2 on some axis) and a budget that binds step after step: every binding step
+    sampled is checked against the brute force on the fine grid."""
+    planner = GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0)
+    state = np.zeros(10)
+    state[:3] = start
+    states, _ = rollout(planner, MODEL, state[None]).trajectory(0)
+    replay = GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0)
+    free = GreedyPlanner(COUPLED, goal_horizon_m=6.0)
+    binding = [n for n, s in enumerate(states[:-1])
+               if amplitude_deg(MODEL.step(s, free.grid.values(free.action_index_one(s))))
+               > budget]
+    checked = set(np.linspace(0, len(binding) - 1, 4).astype(int).tolist())
+    at_bound = 0
+    for n in range(len(states) - 1):
+        ours = replay.action_index_one(states[n])
+        if n in binding and binding.index(n) in checked:
+            shifted = within_goal_horizon(states[n][None], 6.0)[0]
+            ref, _ = brute_force_budget_argmax(COUPLED, FINE_GRID, MODEL, shifted,
+                                               math.radians(budget))
+            assert ours == ref, (n, states[n].tolist())
+            at_bound += 0 in ours or 120 in ours
+    assert len(binding) >= 4 and at_bound >= 1
 
 
 def test_the_batch_path_gives_the_same_budgeted_actions():

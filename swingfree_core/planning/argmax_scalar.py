@@ -23,17 +23,30 @@ def quadratic_from_affine(c, B, terms, lower, step):
     pair), ``lower``: the grid's minimum (3,), ``step``: its spacing. Maximizing ``V`` is
     minimizing ``(u - u*)^T Qu (u - u*)`` over integer grid indices ``u``.
     """
-    H = [[0.0] * 3 for _ in range(3)]
-    g = [0.0, 0.0, 0.0]
+    # V(c + B a) = (c + B a)^T W (c + B a): with W B and W c row by row, H = B^T W B and
+    # g = B^T W c are sums over the ten state rows.
+    wb = [[0.0, 0.0, 0.0] for _ in range(10)]
+    wc = [0.0] * 10
     for a, b, w in terms:
-        row_a, row_b, cb = B[a], B[b], c[b]
-        for i in range(3):
-            wi = w * row_a[i]
-            if wi == 0.0:
-                continue
-            g[i] += wi * cb
-            for k in range(3):
-                H[i][k] += wi * row_b[k]
+        row_b, acc = B[b], wb[a]
+        acc[0] += w * row_b[0]
+        acc[1] += w * row_b[1]
+        acc[2] += w * row_b[2]
+        wc[a] += w * c[b]
+    h00 = h01 = h02 = h11 = h12 = h22 = g0 = g1 = g2 = 0.0
+    for row, acc, cw in zip(B, wb, wc):
+        r0, r1, r2 = row
+        h00 += r0 * acc[0]
+        h01 += r0 * acc[1]
+        h02 += r0 * acc[2]
+        h11 += r1 * acc[1]
+        h12 += r1 * acc[2]
+        h22 += r2 * acc[2]
+        g0 += r0 * cw
+        g1 += r1 * cw
+        g2 += r2 * cw
+    H = [[h00, h01, h02], [h01, h11, h12], [h02, h12, h22]]
+    g = [g0, g1, g2]
     s2 = step * step
     Q = [[-H[i][k] for k in range(3)] for i in range(3)]
     a_star = _solve3(Q, g)

@@ -24,6 +24,7 @@ from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule, swing_amplitude_sq
 from .coupled_value import CoupledValue
 from .swing_budget import (
+    SWING_ROWS,
     brute_force_budget_argmax,
     budget_quadratic,
     constrained_argmax_one,
@@ -31,7 +32,7 @@ from .swing_budget import (
 )
 from .value import PsiBatch, ValueFunction
 
-__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
+__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'within_goal_horizon', 'FINE_GRID']
 
 FINE_GRID = ActionGrid((-ACTION_LIMIT_M_S2,) * 3, (ACTION_LIMIT_M_S2,) * 3, ACTION_STEP_M_S2)
 
@@ -81,7 +82,7 @@ class GreedyPlanner:
         #: Steps planned so far on which no action could keep the budget (the fallback ran).
         self.budget_exceeded_steps = 0
         self._hint: tuple[int, int, int] | None = None
-        self._lam: float | None = None
+        self._warm: tuple | None = None
 
     @property
     def batched(self) -> bool:
@@ -100,7 +101,7 @@ class GreedyPlanner:
         elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
             return self.grid.values(np.array([self.action_index_one(states[0])]))
         if self.goal_horizon_m > 0.0:
-            states = _within_horizon(states, self.goal_horizon_m)
+            states = within_goal_horizon(states, self.goal_horizon_m)
         solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
         idx = solve(value, self.grid, self.model, states)
         if self._budget2 is not None:
@@ -134,22 +135,32 @@ class GreedyPlanner:
                 [float(x) for x in state[3:]]
         c, B = self.model.affine_one(state)  # type: ignore[attr-defined]
         Qu, u = quadratic_from_affine(c, B, terms, self._lower, self.grid.step)
-        if self._budget2 is None:
-            idx = exact_grid_argmax_one(Qu, u, self._counts)
-        else:
-            K, k, k0 = budget_quadratic(c, B, self._lower, self.grid.step, self._omega2)
+        idx = exact_grid_argmax_one(Qu, u, self._counts)
+        if self._budget2 is not None:
             # Beyond the budget (a start or a knock), the swing may not grow: the value,
             # which damps it, chooses among the actions that keep it from growing.
             budget2 = effective_budget2(state, self._budget2, self._omega2)
-            idx, feasible, self._lam = constrained_argmax_one(
-                Qu, u, self._counts, K, k, k0, budget2, self._hint, self._lam)
-            feasible = feasible and budget2 <= self._budget2
-            self._hint = idx
-            if not feasible:
+            if self._next_swing2(c, B, idx) > budget2:
+                K, k, k0 = budget_quadratic(c, B, self._lower, self.grid.step, self._omega2)
+                idx, feasible, self._warm = constrained_argmax_one(
+                    Qu, u, self._counts, K, k, k0, budget2, self._hint, self._warm, idx)
+                if not (feasible and budget2 <= self._budget2):
+                    self.budget_exceeded_steps += 1
+            elif budget2 > self._budget2:
                 self.budget_exceeded_steps += 1
+            self._hint = idx
         if shift is not None:  # c is the next state of the true position again
             c = [c[0] - shift[0], c[1] - shift[1], c[2] - shift[2]] + c[3:]
         return idx, c, B
+
+    def _next_swing2(self, c, B, idx) -> float:
+        """Squared predicted swing amplitude [rad^2] of the next state ``c + B a`` for the
+        grid action ``idx`` (:func:`.arrival.swing_amplitude_sq`)."""
+        step, lower = self.grid.step, self._lower
+        a0, a1, a2 = (lower[0] + step * idx[0], lower[1] + step * idx[1],
+                      lower[2] + step * idx[2])
+        e = [c[j] + B[j][0] * a0 + B[j][1] * a1 + B[j][2] * a2 for j in SWING_ROWS]
+        return e[0] * e[0] + e[1] * e[1] + (e[2] * e[2] + e[3] * e[3]) / self._omega2
 
     def _horizon_shift(self, state):
         """The position offset that puts the goal at most ``goal_horizon_m`` away, or None.
@@ -169,7 +180,7 @@ class GreedyPlanner:
         return (x * f, y * f, z * f)
 
 
-def _within_horizon(states: np.ndarray, horizon: float) -> np.ndarray:
+def within_goal_horizon(states: np.ndarray, horizon: float) -> np.ndarray:
     """States with the goal moved to at most ``horizon`` [m] away (see
     :meth:`GreedyPlanner._horizon_shift`)."""
     d = np.linalg.norm(states[:, :3], axis=1)

@@ -31,7 +31,8 @@ angle rows of the action matter), and the value loss is the positive definite ``
    in z and ``q`` a convex parabola in z, so the best feasible z is the rounding of the
    parabola's vertex clamped into the interval. The best of these is the answer.
 
-The previous step's answer and multiplier (``hint``, ``lam_hint``) only make it faster.
+The previous step's answer and warm start (``hint``, ``warm``: its multiplier and the box
+bounds that held) only make it faster.
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ import numpy as np
 
 from .argmax_scalar import _q, _solve3, exact_grid_argmax_one, quadratic_from_affine
 from .arrival import swing_amplitude_sq
+from .budget_multiplier import continuous_multiplier, grid_multiplier
+from .budget_multiplier import swing_quadratic as _c
+from .quadric_ranges import quadratic_interval, x_range, y_range
 
 __all__ = ['budget_quadratic', 'constrained_argmax_one', 'brute_force_budget_argmax',
            'effective_budget2',
@@ -52,6 +56,8 @@ __all__ = ['budget_quadratic', 'constrained_argmax_one', 'brute_force_budget_arg
 FALLBACK_VALUE_WEIGHT = 1e-2
 SWING_ROWS = (6, 7, 8, 9)
 _SLACK = 1e-9
+#: From this many (x, y) points on, the region is searched with numpy (fixed cost ~0.1 ms).
+_NUMPY_FROM = 48
 _NEIGHBOURS = [(i, j, m) for i in (-1, 0, 1) for j in (-1, 0, 1) for m in (-1, 0, 1)]
 
 
@@ -74,58 +80,42 @@ def budget_quadratic(c, B, lower, step, omega2):
     return K, k, k0
 
 
-def _c(K, k, k0, x, y, z):
-    return (K[0][0] * x * x + K[1][1] * y * y + K[2][2] * z * z
-            + 2.0 * (K[0][1] * x * y + K[0][2] * x * z + K[1][2] * y * z
-                     + k[0] * x + k[1] * y + k[2] * z) + k0)
-
-
-def _interval(a, b, c):
-    """``{t : a t^2 + 2 b t + c <= 0}`` for ``a >= 0`` as (lo, hi); None if empty."""
-    if a <= 0.0:
-        if b == 0.0:
-            return (-math.inf, math.inf) if c <= 0.0 else None
-        t = -c / (2.0 * b)
-        return (-math.inf, t) if b > 0 else (t, math.inf)
-    disc = b * b - a * c
-    if disc < 0.0:
-        return None
-    root = math.sqrt(disc)
-    q = -(b + math.copysign(root, b)) if b != 0.0 else root
-    r1, r2 = (q / a, c / q) if q != 0.0 else (0.0, 0.0)
-    return (r1, r2) if r1 <= r2 else (r2, r1)
-
-
-def _widen(lo, hi):
-    pad = _SLACK * (1.0 + abs(lo) + abs(hi)) + 1e-9
-    return lo - pad, hi + pad
-
-
-def constrained_argmax_one(Qu, u, counts, K, k, k0, b2, hint=None, lam_hint=None):
+def constrained_argmax_one(Qu, u, counts, K, k, k0, b2, hint=None, warm=None,
+                           best0=None):
     """Grid indices minimizing ``q`` subject to ``C <= b2``; see the module for the method.
 
-    Returns ``(index, feasible, multiplier)``: ``feasible`` is False when no grid point meets
-    the budget and ``index`` is the fallback (least predicted swing). ``hint`` (any grid
-    index) and ``lam_hint`` (a multiplier), the previous step's, only speed it up.
+    Returns ``(index, feasible, warm)``: ``feasible`` is False when no grid point meets the
+    budget and ``index`` is the fallback (least predicted swing); ``warm`` is the warm start
+    for the next state. ``hint`` (any grid index) and ``warm``, the previous step's, only
+    speed it up; so does ``best0``, the unconstrained grid minimizer when the caller has it.
     """
-    best0 = exact_grid_argmax_one(Qu, u, counts)
+    if best0 is None:
+        best0 = exact_grid_argmax_one(Qu, u, counts)
     if _c(K, k, k0, *best0) <= b2:
-        return best0, True, lam_hint
+        return best0, True, warm
     ux, uy, uz = u
     hi = [n - 1 for n in counts]
 
     def q_of(p):
         return _q(Qu, p[0] - ux, p[1] - uy, p[2] - uz)
 
-    lam, lagrangian_points = _multiplier(Qu, u, K, k, k0, b2, counts, lam_hint)
-    feasible = [p for p in lagrangian_points if _c(K, k, k0, *p) <= b2]
+    found = continuous_multiplier(Qu, u, K, k, k0, b2, counts, warm)
+    feasible = [p for p in found[1] if _c(K, k, k0, *p) <= b2] if found else []
+    box_lin, box_const = [0.0, 0.0, 0.0], 0.0
+    if found and feasible:
+        lam, _, (box_lin, box_const), warm = found
+    else:
+        lam, lagrangian_points = grid_multiplier(Qu, u, K, k, k0, b2, counts,
+                                                 warm[0] if warm else None)
+        feasible = [p for p in lagrangian_points if _c(K, k, k0, *p) <= b2]
+        warm = (lam, {})
     if not feasible:
         fallback = _least_swing(Qu, u, K, k, counts)
         if _c(K, k, k0, *fallback) > b2:
-            return fallback, False, lam_hint
+            return fallback, False, warm
         feasible = [fallback]
     candidates = _entry_roundings(best0, feasible[0], K, k, k0, b2, hi)
-    if hint is not None:
+    if hint is not None and not (found and feasible):
         candidates += [tuple(min(max(hint[i] + d[i], 0), hi[i]) for i in range(3))
                        for d in _NEIGHBOURS]
     best, best_q = feasible[0], q_of(feasible[0])
@@ -139,145 +129,120 @@ def constrained_argmax_one(Qu, u, counts, K, k, k0, b2, hint=None, lam_hint=None
     # Every feasible u with q(u) <= r2 has L(u) = q(u) + lam (C(u) - b2) <= r2: enumerate
     # that ellipsoid, u^T M u + 2 m.u + m0 <= 0, which is small for a good multiplier.
     M = [[Qu[i][j] + lam * K[i][j] for j in range(3)] for i in range(3)]
-    m = [-(Qu[i][0] * ux + Qu[i][1] * uy + Qu[i][2] * uz) + lam * k[i] for i in range(3)]
-    m0 = _q(Qu, ux, uy, uz) + lam * (k0 - b2) - r2
+    m = [-(Qu[i][0] * ux + Qu[i][1] * uy + Qu[i][2] * uz) + lam * k[i] + box_lin[i]
+         for i in range(3)]
+    m0 = _q(Qu, ux, uy, uz) + lam * (k0 - b2) + box_const - r2
+    # The answer also lies in q <= r2 and in C <= b2: their ranges cut the ellipsoid's, which
+    # reaches far beyond the budget and deep inside it (L is flat across the boundary).
+    regions = [(M, m, m0),
+               (Qu, [-(Qu[i][0] * ux + Qu[i][1] * uy + Qu[i][2] * uz) for i in range(3)],
+                _q(Qu, ux, uy, uz) - r2),
+               (K, k, k0 - b2)]
+    x_lo, x_hi = 0, hi[0]
+    for region in regions:
+        xr = x_range(*region, hi[2])
+        if xr is None:
+            return (int(best[0]), int(best[1]), int(best[2])), True, warm
+        x_lo, x_hi = max(x_lo, math.ceil(xr[0])), min(x_hi, math.floor(xr[1]))
+    slices = []
+    for x in range(x_lo, x_hi + 1):
+        y_lo, y_hi = 0, hi[1]
+        for region in regions:
+            ys = y_range(*region, x, hi[2])
+            if ys is None:
+                break
+            y_lo, y_hi = max(y_lo, math.ceil(ys[0])), min(y_hi, math.floor(ys[1]))
+        else:
+            if y_lo <= y_hi:
+                slices.append((x, y_lo, y_hi))
+    count = sum(y_hi - y_lo + 1 for _, y_lo, y_hi in slices)
+    search = _best_on_slices_numpy if count > _NUMPY_FROM and K[2][2] > 0.0 and M[2][2] > 0.0 \
+        else _best_on_slices
+    found = search(slices, Qu, u, K, k, k0 - b2, M, m, m0, hi[2], best_q)
+    if found is not None:
+        best = found
+    return (int(best[0]), int(best[1]), int(best[2])), True, warm
+
+
+def _best_on_slices(slices, Qu, u, K, k, c_const, M, m, m0, z_top, best_q):
+    """The grid point of least ``q`` below ``best_q`` with ``C <= b2`` and in the region
+    ``L <= 0`` over the (x, y) slices ``(x, y_lo, y_hi)``, or None. At each (x, y) both are
+    intervals in z, and ``q`` a parabola in z: its vertex, rounded and clamped."""
+    ux, uy, uz = u
     q02, q12, q22 = Qu[0][2], Qu[1][2], Qu[2][2]
-    c_const = k0 - b2
-    xr = _x_range(M, m, m0, hi[2])
-    if xr is None:
-        return (int(best[0]), int(best[1]), int(best[2])), True, lam
     K00, K01, K02, K11, K12, K22 = K[0][0], K[0][1], K[0][2], K[1][1], K[1][2], K[2][2]
     M00, M01, M02, M11, M12, M22 = M[0][0], M[0][1], M[0][2], M[1][1], M[1][2], M[2][2]
-    for x in range(max(math.ceil(xr[0]), 0), min(math.floor(xr[1]), hi[0]) + 1):
+    best = None
+    for x, y_lo, y_hi in slices:
         dx = x - ux
-        y_range = _y_range(M, m, m0, x, hi[2])
-        if y_range is None:
-            continue
-        for y in range(max(math.ceil(y_range[0]), 0), min(math.floor(y_range[1]), hi[1]) + 1):
-            zc = _interval(K22, K02 * x + K12 * y + k[2],
-                           K00 * x * x + 2.0 * K01 * x * y + K11 * y * y
-                           + 2.0 * (k[0] * x + k[1] * y) + c_const)
+        for y in range(y_lo, y_hi + 1):
+            zc = quadratic_interval(
+                K22, K02 * x + K12 * y + k[2],
+                K00 * x * x + 2.0 * K01 * x * y + K11 * y * y
+                + 2.0 * (k[0] * x + k[1] * y) + c_const)
             if zc is None:
                 continue
-            zl = _interval(M22, M02 * x + M12 * y + m[2],
-                           M00 * x * x + 2.0 * M01 * x * y + M11 * y * y
-                           + 2.0 * (m[0] * x + m[1] * y) + m0)
+            zl = quadratic_interval(
+                M22, M02 * x + M12 * y + m[2],
+                M00 * x * x + 2.0 * M01 * x * y + M11 * y * y
+                + 2.0 * (m[0] * x + m[1] * y) + m0)
             if zl is None:
                 continue
             z_lo = max(math.ceil(max(zc[0], zl[0] - 1e-6)), 0)
-            z_hi = min(math.floor(min(zc[1], zl[1] + 1e-6)), hi[2])
+            z_hi = min(math.floor(min(zc[1], zl[1] + 1e-6)), z_top)
             if z_lo > z_hi:
                 continue
             dy = y - uy
             zv = round(uz - (q02 * dx + q12 * dy) / q22)
             z = z_lo if zv < z_lo else z_hi if zv > z_hi else zv
-            if _c(K, k, k0, x, y, z) > b2:
+            if _c(K, k, c_const, x, y, z) > 0.0:
                 continue
             qv = _q(Qu, dx, dy, z - uz)
             if qv < best_q:
                 best, best_q = (x, y, z), qv
-    return (int(best[0]), int(best[1]), int(best[2])), True, lam
+    return best
 
 
-def _multiplier(Qu, u, K, k, k0, b2, counts, lam_hint, steps: int = 5):
-    """A multiplier ``lam`` for the bound, and the grid minimizers of ``q + lam C`` met on
-    the way (feasible ones tighten the bound). Geometric bisection between a ``lam`` whose
-    minimizer breaks the budget and one whose minimizer keeps it."""
-    scale = (Qu[0][0] + Qu[1][1] + Qu[2][2]) / (K[0][0] + K[1][1] + K[2][2])
-    lam = lam_hint if lam_hint else scale
-    points = []
-
-    def feasible_at(lam):
-        M = [[Qu[i][j] + lam * K[i][j] for j in range(3)] for i in range(3)]
-        rhs = [Qu[i][0] * u[0] + Qu[i][1] * u[1] + Qu[i][2] * u[2] - lam * k[i]
-               for i in range(3)]
-        p = exact_grid_argmax_one(M, _solve3(M, rhs), counts)
-        points.append(p)
-        return _c(K, k, k0, *p) <= b2
-
-    lo = hi = None
-    for _ in range(12):
-        if feasible_at(lam):
-            hi = lam
-            if lo is not None:
-                break
-            lam *= 0.25
-        else:
-            lo = lam
-            if hi is not None:
-                break
-            lam *= 4.0
-    if lo is None or hi is None:
-        return (hi if hi is not None else 0.0), points
-    for _ in range(steps):
-        mid = math.sqrt(lo * hi)
-        if feasible_at(mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi, points
+def _best_on_slices_numpy(slices, Qu, u, K, k, c_const, M, m, m0, z_top, best_q):
+    """:func:`_best_on_slices` for many points at once, the same arithmetic in numpy (needs
+    ``K[2][2] > 0`` and ``M[2][2] > 0``)."""
+    ux, uy, uz = u
+    n = np.array([y_hi - y_lo + 1 for _, y_lo, y_hi in slices])
+    x = np.repeat(np.array([s[0] for s in slices], float), n)
+    starts = np.repeat(np.array([s[1] for s in slices], float) - np.cumsum(n) + n, n)
+    y = starts + np.arange(len(x))
+    K00, K01, K02, K11, K12, K22 = K[0][0], K[0][1], K[0][2], K[1][1], K[1][2], K[2][2]
+    M00, M01, M02, M11, M12, M22 = M[0][0], M[0][1], M[0][2], M[1][1], M[1][2], M[2][2]
+    zc_lo, zc_hi = _intervals(K22, K02 * x + K12 * y + k[2],
+                              K00 * x * x + 2.0 * K01 * x * y + K11 * y * y
+                              + 2.0 * (k[0] * x + k[1] * y) + c_const)
+    zl_lo, zl_hi = _intervals(M22, M02 * x + M12 * y + m[2],
+                              M00 * x * x + 2.0 * M01 * x * y + M11 * y * y
+                              + 2.0 * (m[0] * x + m[1] * y) + m0)
+    with np.errstate(invalid='ignore'):
+        z_lo = np.maximum(np.ceil(np.maximum(zc_lo, zl_lo - 1e-6)), 0.0)
+        z_hi = np.minimum(np.floor(np.minimum(zc_hi, zl_hi + 1e-6)), float(z_top))
+    dx, dy = x - ux, y - uy
+    z = np.clip(np.rint(uz - (Qu[0][2] * dx + Qu[1][2] * dy) / Qu[2][2]), z_lo, z_hi)
+    c = (K00 * x * x + K11 * y * y + K22 * z * z
+         + 2.0 * (K01 * x * y + K02 * x * z + K12 * y * z + k[0] * x + k[1] * y + k[2] * z)
+         + c_const)
+    dz = z - uz
+    q = (Qu[0][0] * dx * dx + Qu[1][1] * dy * dy + Qu[2][2] * dz * dz
+         + 2.0 * (Qu[0][1] * dx * dy + Qu[0][2] * dx * dz + Qu[1][2] * dy * dz))
+    q[~((z_lo <= z_hi) & (c <= 0.0))] = np.inf
+    i = int(np.argmin(q))
+    return (int(x[i]), int(y[i]), int(z[i])) if q[i] < best_q else None
 
 
-def _range_2d(A, B, C, d, e, f, s_max):
-    """The range of t over ``{(t, s) : A t^2 + 2 B t s + C s^2 + 2 d t + 2 e s + f <= 0,
-    0 <= s <= s_max}`` (a positive semidefinite form with A > 0), widened a little, as
-    (lo, hi); None if the set is empty; (-inf, inf) if t is unbounded.
-
-    At fixed s the t-interval is ``(-(B s + d) +- sqrt(D(s))) / A`` with the concave
-    ``D(s) = (B s + d)^2 - A (C s^2 + 2 e s + f)``; its ends are concave and convex in s, so
-    their extremes lie at the ends of the s-range or where their derivative vanishes, which
-    is a quadratic equation in s.
-    """
-    if A <= 0.0:
-        return -math.inf, math.inf
-    alpha, beta, gamma = B * B - A * C, B * d - A * e, d * d - A * f
-    sr = _interval(-alpha, -beta, -gamma)
-    if sr is None:
-        return None
-    s_lo, s_hi = max(sr[0], 0.0), min(sr[1], float(s_max))
-    if s_lo > s_hi:
-        return None
-    candidates = [s_lo, s_hi]
-    # Stationary points: (alpha s + beta)^2 = B^2 D(s), i.e. alpha mu s^2 + 2 beta mu s
-    # + beta^2 - B^2 gamma = 0 with mu = alpha - B^2 = -A C.
-    mu = alpha - B * B
-    roots = _roots(alpha * mu, beta * mu, beta * beta - B * B * gamma)
-    candidates += [r for r in roots if s_lo <= r <= s_hi]
-    lo, hi = math.inf, -math.inf
-    for sv in candidates:
-        root = math.sqrt(max(alpha * sv * sv + 2.0 * beta * sv + gamma, 0.0))
-        centre = -(B * sv + d)
-        lo = min(lo, (centre - root) / A)
-        hi = max(hi, (centre + root) / A)
-    return _widen(lo, hi)
-
-
-def _roots(a, b, c):
-    """Real roots of ``a s^2 + 2 b s + c = 0``."""
-    if a == 0.0:
-        return [] if b == 0.0 else [-c / (2.0 * b)]
-    disc = b * b - a * c
-    if disc < 0.0:
-        return []
-    root = math.sqrt(disc)
-    return [(-b - root) / a, (-b + root) / a]
-
-
-def _y_range(K, k, c0, x, z_max):
-    """Range of y with some z in [0, z_max] and ``u^T K u + 2 k.u + c0 <= 0`` at this x."""
-    return _range_2d(K[1][1], K[1][2], K[2][2], K[0][1] * x + k[1], K[0][2] * x + k[2],
-                     K[0][0] * x * x + 2.0 * k[0] * x + c0, z_max)
-
-
-def _x_range(K, k, c0, z_max):
-    """Range of x with some real y and z in [0, z_max] and ``u^T K u + 2 k.u + c0 <= 0``
-    (minimizing over y first: a superset)."""
-    if K[1][1] <= 0.0:
-        return -math.inf, math.inf
-    g = 1.0 / K[1][1]
-    return _range_2d(K[0][0] - K[0][1] * K[0][1] * g, K[0][2] - K[0][1] * K[1][2] * g,
-                     K[2][2] - K[1][2] * K[1][2] * g, k[0] - K[0][1] * k[1] * g,
-                     k[2] - K[1][2] * k[1] * g, c0 - k[1] * k[1] * g, z_max)
+def _intervals(a, b, c):
+    """:func:`quadratic_interval` for ``a > 0`` over arrays ``b``, ``c``; NaN where empty."""
+    with np.errstate(invalid='ignore', divide='ignore'):
+        root = np.sqrt(b * b - a * c)
+        q = np.where(b != 0.0, -(b + np.copysign(root, b)), root)
+        r1, r2 = q / a, np.where(q != 0.0, c / q, 0.0)
+        r1 = np.where(q != 0.0, r1, 0.0)
+    return np.minimum(r1, r2), np.maximum(r1, r2)
 
 
 def _entry_roundings(inside_from, feasible, K, k, k0, b2, hi):
@@ -289,7 +254,7 @@ def _entry_roundings(inside_from, feasible, K, k, k0, b2, hi):
     b = (K[0][0] * p0[0] * d[0] + K[1][1] * p0[1] * d[1] + K[2][2] * p0[2] * d[2]
          + K[0][1] * (p0[0] * d[1] + p0[1] * d[0]) + K[0][2] * (p0[0] * d[2] + p0[2] * d[0])
          + K[1][2] * (p0[1] * d[2] + p0[2] * d[1]) + k[0] * d[0] + k[1] * d[1] + k[2] * d[2])
-    span = _interval(a, b, _c(K, k, k0, *p0) - b2)
+    span = quadratic_interval(a, b, _c(K, k, k0, *p0) - b2)
     if span is None or span[1] < 0.0 or span[0] > 1.0:
         return []
     t = min(max(span[0], 0.0), 1.0)
