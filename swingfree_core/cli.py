@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -16,50 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .defaults import ACTION_STEP_M_S2, CABLE_LENGTH_M, MAX_DURATION_S
-from .dynamics.models import SIMULATOR_NAMES, make_model
-from .dynamics.state import LoadParams, make_state
+from .cli_args import COUNT, check_writable, number_arg
+from .cli_plan import add_plan, cmd_plan
 from .errors import ConfigError, SwingfreeError
-from .evaluation.trajectory_csv import write_trajectory_csv
-from .planning.actions import ActionGrid
-from .planning.arrival import ArrivalRule
-from .planning.greedy import GreedyPlanner, rollout
-from .planning.psi_file import load_psi_file
-from .planning.summary import TrajectorySummary
 from .resources import params_dir
 
 __all__ = ['main']
-
-
-def number_arg(lo: float, hi: float, kind=float):
-    """An argparse type: a finite number from ``lo`` to ``hi``; anything else is one line
-    naming the argument and its range (argparse adds the name), exit status 2."""
-    def parse(text: str):
-        try:
-            value = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
-        if not math.isfinite(value) or not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f'{text} is out of range: must be from {lo:g} '
-                                             f'to {hi:g}')
-        return value
-    return parse
-
-
-POSITION = number_arg(-1e4, 1e4)       # [m]
-SPEED = number_arg(-100.0, 100.0)      # [m/s]
-ANGLE_DEG = number_arg(-80.0, 80.0)    # [deg]
-COUNT = number_arg(1, 100_000, int)
-
-
-def _trial(text: str) -> int | str:
-    if text == 'mean':
-        return text
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected 'mean' or a trial number, got {text!r}") \
-            from None
 
 
 def _add_train(sub) -> None:
@@ -75,37 +36,6 @@ def _add_train(sub) -> None:
     p.add_argument('--history', type=Path, help='also write the psi history (.npz)')
     p.add_argument('--plot', type=Path, help='also plot |psi| over iterations (PNG)')
     p.add_argument('--json', action='store_true', help='print the result as JSON')
-
-
-def _add_plan(sub) -> None:
-    p = sub.add_parser('plan', help='generate a greedy trajectory to the goal')
-    p.add_argument('--psi', required=True, type=Path, help='psi file (YAML)')
-    p.add_argument('--trial', type=_trial, default='mean', help="trial index or 'mean'")
-    p.add_argument('--start', required=True, nargs=3, type=POSITION, metavar=('X', 'Y', 'Z'),
-                   help='start position [m], world frame')
-    p.add_argument('--goal', nargs=3, type=POSITION, default=(0.0, 0.0, 0.0),
-                   metavar=('X', 'Y', 'Z'), help='goal position [m], world frame')
-    p.add_argument('--velocity', nargs=3, type=SPEED, default=(0.0, 0.0, 0.0),
-                   metavar=('VX', 'VY', 'VZ'), help='start velocity [m/s]')
-    p.add_argument('--swing', nargs=2, type=ANGLE_DEG, default=(0.0, 0.0),
-                   metavar=('PHI_DEG', 'THETA_DEG'), help='start load angles [deg]')
-    p.add_argument('--simulator', choices=SIMULATOR_NAMES + ('mujoco',), default='paper',
-                   help='mujoco: the physics plant, flown through the 50 Hz setpoints')
-    p.add_argument('--seed', type=int, default=0, help='noise seed of the noisy simulator')
-    p.add_argument('--action-step', type=number_arg(0.005, 3.0), default=ACTION_STEP_M_S2,
-                   help='action grid step [m/s^2]')
-    p.add_argument('--max-duration', type=number_arg(0.02, 600.0), default=MAX_DURATION_S,
-                   help='[s]')
-    p.add_argument('--cable-length', type=number_arg(0.05, 10.0), default=CABLE_LENGTH_M)
-    p.add_argument('--max-swing-deg', type=number_arg(0.0, 80.0), default=0.0,
-                   help='swing budget [deg] of every action; 0: none')
-    p.add_argument('--goal-horizon', type=number_arg(0.0, 1e4), default=0.0,
-                   help='aim at most this far along the way to the goal [m]; 0: at it')
-    p.add_argument('--brute-force', action='store_true',
-                   help='enumerate every action (slow reference)')
-    p.add_argument('--out', type=Path, help='write the trajectory as CSV')
-    p.add_argument('--plot', type=Path, help='write a PNG of the trajectory')
-    p.add_argument('--json', action='store_true', help='print the summary as JSON')
 
 
 def _add_evaluate(sub) -> None:
@@ -162,7 +92,7 @@ def _cmd_train(args) -> int:
     from .planning.learning import TrainingConfig, train, with_overrides
     from .planning.training_io import save_training
 
-    _check_writable(args.out)  # before training, not after
+    check_writable(args.out)  # before training, not after
     try:
         config = TrainingConfig.from_yaml(args.config)
     except SwingfreeError:
@@ -194,50 +124,6 @@ def _cmd_train(args) -> int:
         print(f"{'all psi_i < 0' if config.features == 'paper' else 'negative definite'} in "
               f"{checked} of {summary['trials']} trials")
     return 0 if checked == summary['trials'] else 1
-
-
-def _check_writable(path: Path) -> None:
-    """ConfigError unless a file can be written at ``path`` (its directory is created)."""
-    existed = path.exists()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, 'a'):
-            pass
-    except OSError as exc:
-        raise ConfigError(f'--out {path}: cannot write there: {exc.strerror or exc}') from None
-    if not existed:
-        path.unlink()
-
-
-def _cmd_plan(args) -> int:
-    value = load_psi_file(args.psi, args.trial)
-    load = LoadParams(cable_length=args.cable_length)
-    from .evaluation.experiments import make_simulator
-    simulator = make_simulator(args.simulator, load, seed=args.seed)
-    planner = GreedyPlanner(value, ActionGrid(step=args.action_step), make_model('paper', load),
-                            method='brute' if args.brute_force else 'exact',
-                            max_swing_deg=args.max_swing_deg, goal_horizon_m=args.goal_horizon)
-    start = make_state(np.subtract(args.start, args.goal), args.velocity, np.radians(args.swing))
-    result = rollout(planner, simulator, start[None], args.max_duration,
-                     ArrivalRule.for_load(load))
-    states, actions = result.trajectory(0)
-    summary = TrajectorySummary.of_states(states, result.tau, bool(result.reached[0])).as_dict(
-        'reached', 'arrival_time_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',
-        'steps')
-    if args.out:
-        write_trajectory_csv(args.out, states, actions, result.tau, np.asarray(args.goal))
-        summary['csv'] = str(args.out)
-    if args.plot:
-        from .evaluation.plots import plot_trajectory
-        plot_trajectory(args.plot, states, actions, result.tau,
-                        title=f'greedy plan from {tuple(args.start)} ({args.simulator})')
-        summary['plot'] = str(args.plot)
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        for key, val in summary.items():
-            print(f'{key:>18}: {val:.3f}' if isinstance(val, float) else f'{key:>18}: {val}')
-    return 0 if summary['reached'] else 1
 
 
 def _cmd_evaluate(args) -> int:
@@ -376,14 +262,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--version', action='version', version=f'swingfree {__version__}')
     sub = parser.add_subparsers(dest='command', required=True)
     _add_train(sub)
-    _add_plan(sub)
+    add_plan(sub)
     _add_evaluate(sub)
     _add_logs(sub)
     _add_bench(sub)
     return parser
 
 
-COMMANDS = {'train': _cmd_train, 'plan': _cmd_plan, 'evaluate': _cmd_evaluate,
+COMMANDS = {'train': _cmd_train, 'plan': cmd_plan, 'evaluate': _cmd_evaluate,
             'compare': _cmd_compare, 'recover': _cmd_recover, 'bench': _cmd_bench}
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 __all__ = ['CABLE_LENGTH_M', 'GRAVITY_M_S2', 'TAU_S', 'MAX_DURATION_S', 'ARRIVAL_RADIUS_M',
            'ARRIVAL_SPEED_M_S', 'ARRIVAL_SWING_DEG', 'ACTION_LIMIT_M_S2', 'ACTION_STEP_M_S2',
-           'HOLD_S', 'FRAME_ID', 'SWING_FEEDBACK_GAIN']
+           'HOLD_S', 'FRAME_ID', 'SWING_FEEDBACK_GAIN', 'MAX_SETTLE_S']
 
 #: The experiments' cable: attachment point to load centre [m] (a 45 g load on 0.62 m).
 CABLE_LENGTH_M = 0.62
@@ -17,6 +17,8 @@ GRAVITY_M_S2 = 9.81
 TAU_S = 0.02
 #: Longest trajectory the planner generates [s] (the paper's 15 s).
 MAX_DURATION_S = 15.0
+#: Longest terminal settle [s] a planner accepts (``GreedyPlanner(settle_s=...)``).
+MAX_SETTLE_S = 5.0
 #: Arrival rule: radius [m], speed [m/s] and free-pendulum swing amplitude [deg].
 ARRIVAL_RADIUS_M = 0.05
 ARRIVAL_SPEED_M_S = 0.05

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import String
 
-from swingfree_core.cli import number_arg
+from swingfree_core.cli_args import number_arg
 from swingfree_core.dynamics.state import angles_swing_deg, swing_angles_from_positions
 from swingfree_core.errors import SwingfreeError
 from swingfree_core.logs.messages import stamp_nanoseconds

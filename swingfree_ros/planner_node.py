@@ -92,7 +92,8 @@ class PlannerNode(Node):
         self.planner = GreedyPlanner(self.value, grid,
                                      PaperModel(self.load, tau=1.0 / self.rate_hz),
                                      max_swing_deg=p['max_swing_deg'],
-                                     goal_horizon_m=p['goal_horizon'])
+                                     goal_horizon_m=p['goal_horizon'],
+                                     settle_s=p['settle_s'])
         self.estimator = MocapStateEstimator(
             window=p['velocity_window'],
             clock=MocapClock(future_tolerance=p['mocap_future_tolerance'],

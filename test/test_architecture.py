@@ -22,7 +22,7 @@ LAYERS = {'errors': 0, 'defaults': 0, 'resources': 0.5, 'parameter_specs': 0.5, 
           '__init__': 0,
           'logs': 1, 'dynamics': 1, 'bridges': 1, 'planning': 2, 'plants': 2, 'flight': 3,
           'evaluation': 4,
-          'cli': 5, '__main__': 6}
+          'cli_args': 0.5, 'cli_plan': 4.5, 'cli': 5, '__main__': 6}
 INDEPENDENT = {('logs', 'dynamics'), ('dynamics', 'logs')}
 
 

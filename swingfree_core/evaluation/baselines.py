@@ -20,6 +20,7 @@ from ..dynamics.models import PaperModel
 from ..dynamics.protocol import Dynamics
 from ..dynamics.state import ETA, ETA_DOT, LoadParams, P, V
 from ..errors import ConfigError
+from ..planning.settle import DPCost, linearize, lqr_gains, settle_action
 
 __all__ = ['Controller', 'OpenLoop', 'cubic', 'minimum_jerk', 'shaped', 'DPCost', 'dp_lqr',
            'execute', 'zv_shaper', 'zvd_shaper', 'linearize', 'LinearModel']
@@ -126,17 +127,6 @@ def shaped(start: np.ndarray, duration: float, shaper: tuple[np.ndarray, np.ndar
     return OpenLoop(accelerations, name)
 
 
-def linearize(model: PaperModel) -> tuple[np.ndarray, np.ndarray]:
-    """``A`` (10, 10) and ``B`` (10, 3) of the model about hover at the goal (exact for B)."""
-    zero = np.zeros(10)
-    base = model.step(zero, np.zeros(3))
-    eps = 1e-6
-    A = np.stack([(model.step(zero + eps * e, np.zeros(3)) - base) / eps
-                  for e in np.eye(10)], axis=-1)
-    B = np.stack([model.step(zero, e) - base for e in np.eye(3)], axis=-1)
-    return A, B
-
-
 class LinearModel:
     """A linear model ``x' = A x + B a``: by default the paper model linearized about hover
     at the goal (what the DP baseline plans with)."""
@@ -173,23 +163,6 @@ class LinearModel:
         return np.asarray(states, float) @ self.A.T + np.asarray(actions, float) @ self.B.T
 
 
-@dataclass(frozen=True)
-class DPCost:
-    """Quadratic stage cost of the DP baseline (after Palunko et al. 2012).
-
-    ``sum_k  w_swing |eta|^2 + w_rate |eta_dot|^2 + w_speed |v|^2 + w_accel |a|^2`` over the
-    horizon, plus a terminal cost ``w_terminal |x_N|^2`` on the whole state that stands for
-    the terminal constraint "at the goal, at rest, no swing" (it is 1e6 times the stage
-    weights). Units: rad, rad/s, m/s, m/s^2.
-    """
-
-    w_swing: float = 50.0
-    w_rate: float = 5.0
-    w_speed: float = 0.1
-    w_accel: float = 1.0
-    w_terminal: float = 1e6
-
-
 @dataclass
 class _LQRPolicy(Controller):
     gains: np.ndarray  # (steps, 3, 10)
@@ -200,7 +173,7 @@ class _LQRPolicy(Controller):
         return len(self.gains)
 
     def action(self, k: int, state: np.ndarray) -> np.ndarray:
-        return np.clip(-self.gains[k] @ state, -ACCEL_LIMIT, ACCEL_LIMIT)
+        return settle_action(self.gains, k, state)
 
 
 def dp_lqr(duration: float, model: PaperModel | None = None, cost: DPCost = DPCost()
@@ -208,19 +181,7 @@ def dp_lqr(duration: float, model: PaperModel | None = None, cost: DPCost = DPCo
     """Finite-horizon DP on the linearized paper model: the backward Riccati recursion, which
     is the exact DP for linear dynamics and quadratic cost. Returns the time-varying
     feedback ``a_k = -K_k x_k`` (clipped to the action limits)."""
-    model = model or PaperModel()
-    A, B = linearize(model)
-    steps = int(round(duration / model.tau))
-    Q = np.diag([0.0] * 3 + [cost.w_speed] * 3 + [cost.w_swing] * 2 + [cost.w_rate] * 2)
-    R = cost.w_accel * np.eye(3)
-    P = cost.w_terminal * np.eye(10)
-    gains = np.empty((steps, 3, 10))
-    for k in reversed(range(steps)):
-        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
-        gains[k] = K
-        P = Q + A.T @ P @ (A - B @ K)
-        P = 0.5 * (P + P.T)
-    return _LQRPolicy(gains)
+    return _LQRPolicy(lqr_gains(duration, model, cost))
 
 
 def execute(controller: Controller, simulator: Dynamics, start: np.ndarray) -> tuple[np.ndarray,

@@ -22,7 +22,9 @@ controllers on one error, and mocap noise on position and velocity would reach t
 setpoint directly. ``docs/results.md`` compares both (``closed_loop_measured``).
 
 After arrival the same law goes on at the goal: it damps what swing is left instead of
-holding still.
+holding still. With a terminal settle (``GreedyPlanner(settle_s=...)``, :mod:`..planning.settle`)
+the last stretch is the settle's LQR feedback on the same state, and arrival counts once it
+has ended.
 
 Why the gain: the greedy action is close to deadbeat (it would cancel a velocity or swing
 rate within one 20 ms step), so it reacts to every measured wiggle at full strength. On a
@@ -43,6 +45,7 @@ from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
+from ..planning.settle import settle_action
 from .plan import Setpoint
 
 __all__ = ['ClosedLoopPolicy', 'TickResult']
@@ -89,6 +92,8 @@ class ClosedLoopPolicy:
         self._action = np.zeros(3)
         self.feedback_gain = float(feedback_gain)
         self.used_swing: np.ndarray | None = None  # what the policy used at the last tick
+        self._settle_t0: float | None = None  # when the terminal settle in progress began
+        self._settled = False  # a settle has ended and the state has stayed near since
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
         """The state the policy sees: reference relative to the goal, with ``swing`` =
@@ -115,16 +120,42 @@ class ClosedLoopPolicy:
             swing = predicted + self.feedback_gain * (swing - predicted)
         self.used_swing = swing
         state = self.relative_state(swing)
-        idx = self.planner.action_index_one(state)
-        action = self._lower + self._step * np.asarray(idx, float)
+        action = self._settle_action(float(now), state)
+        if action is None:
+            idx = self.planner.action_index_one(state)
+            action = self._lower + self._step * np.asarray(idx, float)
         self._action = action
         setpoint = Setpoint(self.position.copy(), self.velocity.copy(), action,
                             float(now - self.t0))
         self.ticks += 1
-        arrived = bool(self.arrival.arrived_one(state.tolist()))
+        arrived = self._settle_t0 is None and bool(self.arrival.arrived_one(state.tolist()))
         if arrived and self.arrived_at is None:
             self.arrived_at = float(now)
         return TickResult(setpoint, state, arrived)
+
+    def _settle_action(self, now: float, state: np.ndarray) -> np.ndarray | None:
+        """The terminal settle's action at ``now`` [s], or None where the greedy action
+        applies. The settle starts where the planner finds the state near the goal and runs
+        on its own clock; once it has ended, the greedy law goes on at the goal until the
+        state leaves the near region (a knock), after which the next approach settles
+        again."""
+        planner = self.planner
+        if planner.settle is None:
+            return None
+        if self._settle_t0 is None:
+            near = planner.near_goal(state)
+            if self._settled and near:
+                return None
+            self._settled = False
+            if not near:
+                return None
+            self._settle_t0 = now
+        gains = planner.settle_response().gains
+        k = int(round((now - self._settle_t0) / self.tau))
+        if k >= len(gains):
+            self._settle_t0, self._settled = None, True
+            return None
+        return settle_action(gains, k, state)
 
     def model_swing(self, swing: np.ndarray, action: np.ndarray) -> np.ndarray:
         """The swing one step later as the planning model predicts it from ``swing`` under

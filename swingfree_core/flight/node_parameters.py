@@ -68,6 +68,10 @@ PLANNER_PARAMETERS = {
                                'far goal is approached at a speed the plan can brake from; '
                                "0: at the goal (the paper's rule) [m]", minimum=0.0,
                           maximum=1e4),
+    'settle_s': Param(0.0, 'near the goal a finite-horizon LQR this long flies the last '
+                           'stretch to rest, where it stays within the action limits and the '
+                           "swing budget; 0: none (the paper's rule) [s]", minimum=0.0,
+                      maximum=d.MAX_SETTLE_S),
     'swing_feedback_gain': Param(d.SWING_FEEDBACK_GAIN, 'closed loop: how much of the measured '
                                  "swing's disagreement with the model's prediction is taken in "
                                  'each tick; 1: every measurement as it is', minimum=0.001,

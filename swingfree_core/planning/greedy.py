@@ -13,7 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..defaults import ACTION_LIMIT_M_S2, ACTION_STEP_M_S2, MAX_DURATION_S, TAU_S
+from ..defaults import (
+    ACTION_LIMIT_M_S2,
+    ACTION_STEP_M_S2,
+    MAX_DURATION_S,
+    MAX_SETTLE_S,
+    TAU_S,
+)
 from ..dynamics.models import PaperModel
 from ..dynamics.protocol import Dynamics
 from ..dynamics.state import STATE_DIM, swing_deg
@@ -23,6 +29,7 @@ from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule, swing_amplitude_sq
 from .coupled_value import CoupledValue
+from .settle import SettleResponse, TerminalSettle, settle_action
 from .swing_budget import (
     SWING_ROWS,
     brute_force_budget_argmax,
@@ -50,12 +57,14 @@ class GreedyPlanner:
     max_swing_deg : swing budget [deg]: every action keeps the predicted swing of the next
         state within it while some action can (:mod:`.swing_budget`); 0: none
     goal_horizon_m : aim at most this far [m] along the line to the goal; 0: at the goal
+    settle_s : near the goal, a finite-horizon LQR of this duration [s] flies the last
+        stretch to rest (:mod:`.settle`; in :func:`rollout` and the closed loop); 0: none
     """
 
     def __init__(self, value: ValueFunction | CoupledValue | PsiBatch,
                  grid: ActionGrid = FINE_GRID, model: Dynamics | None = None,
                  method: str = 'exact', max_swing_deg: float = 0.0,
-                 goal_horizon_m: float = 0.0) -> None:
+                 goal_horizon_m: float = 0.0, settle_s: float = 0.0) -> None:
         if method not in ('exact', 'brute'):
             raise ConfigError(f"method must be 'exact' or 'brute', got {method!r}")
         if not (math.isfinite(max_swing_deg) and max_swing_deg >= 0.0):
@@ -64,6 +73,9 @@ class GreedyPlanner:
         if not (math.isfinite(goal_horizon_m) and goal_horizon_m >= 0.0):
             raise ConfigError(f'goal_horizon_m must be a number >= 0 (0: none), got '
                               f'{goal_horizon_m!r}')
+        if not (math.isfinite(settle_s) and 0.0 <= settle_s <= MAX_SETTLE_S):
+            raise ConfigError(f'settle_s must be a number in [0, {MAX_SETTLE_S:g}] s (0: none), '
+                              f'got {settle_s!r}')
         self.goal_horizon_m = float(goal_horizon_m)
         self.value = value
         self.grid = grid
@@ -82,6 +94,9 @@ class GreedyPlanner:
         #: Steps planned so far on which no action could keep the budget (the fallback ran).
         self.budget_exceeded_steps = 0
         self._hint: tuple[int, int, int] | None = None
+        #: The terminal settle, or None (``settle_s`` 0).
+        self.settle = TerminalSettle(float(settle_s)) if settle_s > 0.0 else None
+        self._settle_response: SettleResponse | None = None
         self._warm: tuple | None = None
 
     @property
@@ -152,6 +167,19 @@ class GreedyPlanner:
         if shift is not None:  # c is the next state of the true position again
             c = [c[0] - shift[0], c[1] - shift[1], c[2] - shift[2]] + c[3:]
         return idx, c, B
+
+    def settle_response(self) -> SettleResponse:
+        """The settle's LQR and its response on the planning model, computed once."""
+        if self.settle is None:
+            raise ConfigError('this planner has no settle (settle_s is 0)')
+        if self._settle_response is None:
+            self._settle_response = self.settle.response(self.model)  # type: ignore[arg-type]
+        return self._settle_response
+
+    def near_goal(self, state) -> bool:
+        """Whether the settle takes over at this state (relative to the goal)."""
+        return self.settle is not None and self.settle.near_one(
+            state, self.settle_response(), self.max_swing_deg)
 
     def _next_swing2(self, c, B, idx) -> float:
         """Squared predicted swing amplitude [rad^2] of the next state ``c + B a`` for the
@@ -238,9 +266,15 @@ def rollout(planner: GreedyPlanner, simulator: Dynamics, starts: np.ndarray,
     A trajectory that starts inside the arrival rule has zero steps.
     """
     starts = np.atleast_2d(np.asarray(starts, float))
-    if (len(starts) == 1 and planner.method == 'exact' and not planner.batched
-            and hasattr(planner.model, 'affine_one')):
-        return _rollout_one(planner, simulator, starts[0], max_duration, arrival)
+    single = planner.method == 'exact' and not planner.batched and \
+        hasattr(planner.model, 'affine_one')
+    if single and (len(starts) == 1 or planner.settle is not None):
+        # The settle keeps per-trajectory state (its clock): one start at a time.
+        return _stack([_rollout_one(planner, simulator, s, max_duration, arrival)
+                       for s in starts])
+    if planner.settle is not None:
+        raise ConfigError('the terminal settle plans one trajectory at a time: it needs the '
+                          "'exact' method, one value function and an affine planning model")
     n = len(starts)
     tau = simulator.tau
     max_steps = int(round(max_duration / tau))
@@ -281,16 +315,30 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     states: list[list[float]] = [state]
     actions: list[list[float]] = []
     reached = arrival.arrived_one(state)
+    settling: int | None = None  # steps into the terminal settle
     while not reached and len(actions) < max_steps:
-        idx, c, B = planner._choose_one(state)
-        a = [grid_lower[i] + step * idx[i] for i in range(3)]
-        if same_model:
-            state = [c[j] + B[j][0] * a[0] + B[j][1] * a[1] + B[j][2] * a[2] for j in range(10)]
-        else:
+        if settling is None and planner.near_goal(state):
+            settling = 0
+        if settling is not None:
+            gains = planner.settle_response().gains
+            a = settle_action(gains, settling, state).tolist()
             state = simulator.step(np.array(state), np.array(a)).tolist()
+            settling += 1
+            done = settling == len(gains)
+            reached = done and arrival.arrived_one(state)
+            if done:
+                settling = None
+        else:
+            idx, c, B = planner._choose_one(state)
+            a = [grid_lower[i] + step * idx[i] for i in range(3)]
+            if same_model:
+                state = [c[j] + B[j][0] * a[0] + B[j][1] * a[1] + B[j][2] * a[2]
+                         for j in range(10)]
+            else:
+                state = simulator.step(np.array(state), np.array(a)).tolist()
+            reached = arrival.arrived_one(state)
         states.append(state)
         actions.append(a)
-        reached = arrival.arrived_one(state)
     k = len(actions)
     all_states = np.empty((max_steps + 1, 1, STATE_DIM))
     all_states[:k + 1, 0] = states
@@ -299,3 +347,14 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     all_actions[:k, 0] = np.reshape(actions, (k, 3))
     return Rollout(states=all_states, actions=all_actions, steps=np.array([k]),
                    reached=np.array([reached]), tau=tau)
+
+
+def _stack(rollouts: list[Rollout]) -> Rollout:
+    """One :class:`Rollout` of the single-trajectory rollouts side by side."""
+    if len(rollouts) == 1:
+        return rollouts[0]
+    return Rollout(states=np.concatenate([r.states for r in rollouts], axis=1),
+                   actions=np.concatenate([r.actions for r in rollouts], axis=1),
+                   steps=np.concatenate([r.steps for r in rollouts]),
+                   reached=np.concatenate([r.reached for r in rollouts]),
+                   tau=rollouts[0].tau)

@@ -1,0 +1,158 @@
+"""The terminal settle: the last stretch of a greedy plan flown by a finite-horizon LQR.
+
+Near the goal the greedy action is coarse: the fine grid's 0.05 m/s^2 step is itself a
+0.29 deg equilibrium swing, and a stationary value approaches the goal only exponentially.
+A greedy plan therefore meets the arrival rule with centimetres of offset and up to 1 deg of
+swing left, which the hold that follows turns into ~1 deg of residual swing
+(``docs/results.md``). Driving the grid greedy to a tighter rule takes 2-3 s more.
+
+The settle hands over once the state is *near* (:class:`TerminalSettle`): the backward
+Riccati recursion on the planning model linearized at the goal (the DP baseline's, with its
+cost) gives a time-varying feedback ``a_k = -K_k x_k`` that ends at rest at the goal with no
+swing after ``duration_s``; its actions are continuous, clipped to the action limits. The
+plan ends when the settle does, if the arrival rule holds then; if it does not (another
+model, a disturbance), the greedy policy takes over again and settles anew once near.
+
+It hands over only where the settle, as the linearized planning model predicts it, stays
+within the action limits (a clipped LQR no longer ends at rest) and its predicted swing
+amplitude within the swing budget, so the budget holds through the settle on that model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..defaults import ACTION_LIMIT_M_S2
+from ..dynamics.models import PaperModel
+
+__all__ = ['DPCost', 'SettleResponse', 'TerminalSettle', 'linearize', 'lqr_gains',
+           'settle_action']
+
+
+@dataclass(frozen=True)
+class DPCost:
+    """Quadratic stage cost of the finite-horizon LQR (after Palunko et al. 2012).
+
+    ``sum_k  w_swing |eta|^2 + w_rate |eta_dot|^2 + w_speed |v|^2 + w_accel |a|^2`` over the
+    horizon, plus a terminal cost ``w_terminal |x_N|^2`` on the whole state that stands for
+    the terminal constraint "at the goal, at rest, no swing" (it is 1e6 times the stage
+    weights). Units: rad, rad/s, m/s, m/s^2.
+    """
+
+    w_swing: float = 50.0
+    w_rate: float = 5.0
+    w_speed: float = 0.1
+    w_accel: float = 1.0
+    w_terminal: float = 1e6
+
+
+def linearize(model: PaperModel) -> tuple[np.ndarray, np.ndarray]:
+    """``A`` (10, 10) and ``B`` (10, 3) of the model about hover at the goal (exact for B)."""
+    zero = np.zeros(10)
+    base = model.step(zero, np.zeros(3))
+    eps = 1e-6
+    A = np.stack([(model.step(zero + eps * e, np.zeros(3)) - base) / eps
+                  for e in np.eye(10)], axis=-1)
+    B = np.stack([model.step(zero, e) - base for e in np.eye(3)], axis=-1)
+    return A, B
+
+
+def lqr_gains(duration: float, model: PaperModel | None = None, cost: DPCost = DPCost()
+              ) -> np.ndarray:
+    """Gains ``K_k`` (steps, 3, 10) of the finite-horizon LQR over ``duration`` [s]: the
+    backward Riccati recursion, the exact DP for linear dynamics and quadratic cost."""
+    model = model or PaperModel()
+    A, B = linearize(model)
+    steps = int(round(duration / model.tau))
+    Q = np.diag([0.0] * 3 + [cost.w_speed] * 3 + [cost.w_swing] * 2 + [cost.w_rate] * 2)
+    R = cost.w_accel * np.eye(3)
+    P = cost.w_terminal * np.eye(10)
+    gains = np.empty((steps, 3, 10))
+    for k in reversed(range(steps)):
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+        gains[k] = K
+        P = Q + A.T @ P @ (A - B @ K)
+        P = 0.5 * (P + P.T)
+    return gains
+
+
+@dataclass(frozen=True)
+class SettleResponse:
+    """The settle's LQR and its response on the linearized planning model, where it is
+    linear in the state it starts from, ``x_0``.
+
+    Attributes
+    ----------
+    gains : (steps, 3, 10) ``a_k = -K_k x_k``
+    action_map : (steps, 3, 10) ``a_k = G_k x_0`` (unclipped)
+    swing_map : (steps, 4, 10) the swing ``(eta, eta_dot / omega)`` after each step,
+        ``S_k x_0``, whose norm is the free-pendulum amplitude [rad]
+    """
+
+    gains: np.ndarray
+    action_map: np.ndarray
+    swing_map: np.ndarray
+
+    @classmethod
+    def of(cls, duration: float, model: PaperModel) -> 'SettleResponse':
+        A, B = linearize(model)
+        gains = lqr_gains(duration, model)
+        omega = math.sqrt(model.load.gravity / model.load.cable_length)
+        scale = np.diag([1.0, 1.0, 1.0 / omega, 1.0 / omega])
+        phi = np.eye(10)
+        actions, swings = [], []
+        for K in gains:
+            actions.append(-K @ phi)
+            phi = (A - B @ K) @ phi
+            swings.append(scale @ phi[6:10])
+        return cls(gains, np.array(actions), np.array(swings))
+
+    def peaks(self, state) -> tuple[float, float]:
+        """Largest action component [m/s^2] and largest swing amplitude [rad] of the settle
+        from ``state`` (10,), on the linearized planning model."""
+        x = np.asarray(state, float)
+        return (float(np.max(np.abs(self.action_map @ x))),
+                float(np.max(np.linalg.norm(self.swing_map @ x, axis=1))))
+
+
+@dataclass(frozen=True)
+class TerminalSettle:
+    """When a plan hands over to the settle, and for how long it lasts.
+
+    Near: within ``radius_m`` [m] of the goal and slower than ``speed_m_s`` [m/s], and the
+    settle from there, as the linearized planning model predicts it, stays within the action
+    limits and within the swing budget (or ``swing_deg`` [deg] where there is none). The
+    settle then lasts ``duration_s`` [s]. States are relative to the goal
+    (:mod:`..dynamics.state`).
+
+    The defaults come from a sweep (``docs/results.md``): a 0.6 s settle is never within the
+    action limits from where the greedy plan passes, and 0.8 s hands over later than 1 s.
+    """
+
+    duration_s: float
+    radius_m: float = 0.3
+    speed_m_s: float = 1.0
+    swing_deg: float = 10.0
+
+    def response(self, model: PaperModel) -> SettleResponse:
+        """The settle's LQR and its response for the planning model."""
+        return SettleResponse.of(self.duration_s, model)
+
+    def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
+        """Whether the settle takes over at ``state`` (10 floats); ``max_swing_deg`` > 0 is
+        the swing budget [deg]."""
+        x, y, z, vx, vy, vz = (float(s) for s in state[:6])
+        if (x * x + y * y + z * z > self.radius_m ** 2
+                or vx * vx + vy * vy + vz * vz > self.speed_m_s ** 2):
+            return False
+        peak_action, peak_swing = response.peaks(state)
+        swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
+        return peak_action <= ACTION_LIMIT_M_S2 and peak_swing <= math.radians(swing)
+
+
+def settle_action(gains: np.ndarray, k: int, state) -> np.ndarray:
+    """The settle's acceleration [m/s^2] (3,) at its step ``k`` for the state (10,)."""
+    return np.clip(-gains[k] @ np.asarray(state, float), -ACTION_LIMIT_M_S2, ACTION_LIMIT_M_S2)

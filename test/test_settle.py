@@ -1,0 +1,159 @@
+"""The terminal settle: the last stretch of a greedy plan flown by a finite-horizon LQR, on
+its own model and others, in plans and in the closed loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swingfree_core.dynamics.models import PaperModel, PendulumModel
+from swingfree_core.dynamics.state import make_state, swing_deg
+from swingfree_core.errors import ConfigError
+from swingfree_core.evaluation.baselines import LinearModel
+from swingfree_core.evaluation.experiments import hold
+from swingfree_core.flight.closed_loop import ClosedLoopPolicy
+from swingfree_core.flight.plan import plan_flight
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.settle import TerminalSettle, settle_action
+from swingfree_core.resources import params_dir
+
+COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
+PAPER = load_psi_file(params_dir() / 'psi_3d.yaml')
+OMEGA2 = 9.81 / 0.62
+
+
+def coupled(budget=8.0, settle=1.0):
+    return GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=settle)
+
+
+def fly(planner, simulator, start, swing=(0.0, 0.0)):
+    result = rollout(planner, simulator, make_state(start, swing=swing)[None])
+    states, actions = result.trajectory(0)
+    residual = float(np.max(swing_deg(hold(simulator, states[-1]))))
+    return result, states, actions, residual
+
+
+@pytest.mark.parametrize('simulator', [PaperModel(), PendulumModel()], ids=['paper', 'pendulum'])
+@pytest.mark.parametrize('start, swing', [((-2, -2, 1), (0, 0)), ((1.5, 0.3, -0.8), (0, 0)),
+                                          ((0.2, -1.9, 0.0), (0.1, -0.05)),
+                                          ((3.0, 2.5, 1.5), (0, 0)), ((-20, -20, 15), (0, 0))])
+def test_the_settle_leaves_next_to_no_swing_and_costs_no_time(simulator, start, swing):
+    budget = 15.0 if start[0] == -20 else 8.0
+    settled, states, _, residual = fly(coupled(budget), simulator, start, swing)
+    plain, _, _, plain_residual = fly(coupled(budget, settle=0.0), simulator, start, swing)
+    assert settled.reached[0] and plain.reached[0]
+    assert residual <= 0.3, 'the target: at most 0.3 deg left in the hold'
+    assert residual < plain_residual
+    assert settled.arrival_time[0] <= plain.arrival_time[0] + 0.3
+    assert np.linalg.norm(states[-1, :3]) < 0.01
+
+
+def test_on_its_own_model_the_budget_holds_through_the_settle():
+    for start in ((-2, -2, 1), (1.5, 0.3, -0.8), (-0.6, 0.9, 0.4)):
+        for budget in (4.0, 8.0):
+            planner = coupled(budget)
+            result, states, actions, _ = fly(planner, PaperModel(), start)
+            amp = np.degrees(ArrivalRule().swing_amplitude(states))
+            assert amp.max() <= budget + 0.02  # the settle's check is on the linearized model
+            assert np.abs(actions).max() <= 3.0 + 1e-12
+            assert planner.budget_exceeded_steps == 0
+
+
+def test_the_settles_predicted_peaks_are_the_linear_models_response():
+    planner = coupled()
+    response = planner.settle_response()
+    linear = LinearModel(PaperModel())
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        state = np.concatenate([rng.uniform(-0.2, 0.2, 3), rng.uniform(-0.3, 0.3, 3),
+                                rng.uniform(-0.03, 0.03, 2), rng.uniform(-0.1, 0.1, 2)])
+        x, peak_a, peak_swing = state, 0.0, 0.0
+        for k in range(len(response.gains)):
+            a = -response.gains[k] @ x
+            peak_a = max(peak_a, float(np.abs(a).max()))
+            x = linear.step(x, a)
+            peak_swing = max(peak_swing, math.sqrt(x[6] ** 2 + x[7] ** 2
+                                                   + (x[8] ** 2 + x[9] ** 2) / OMEGA2))
+        np.testing.assert_allclose(response.peaks(state), (peak_a, peak_swing), rtol=1e-9)
+        assert np.linalg.norm(x) < 0.03 * np.linalg.norm(state), 'and it ends near rest'
+
+
+def test_it_hands_over_only_where_the_settle_is_within_the_limits():
+    planner = coupled(budget=8.0)
+    assert planner.near_goal(make_state((0.03, -0.02, 0.01)))
+    assert not planner.near_goal(make_state((0.4, 0.0, 0.0))), 'beyond the radius'
+    assert not planner.near_goal(make_state((0.0, 0.0, 0.0), velocity=(1.2, 0, 0)))
+    # Inside radius and speed, but stopping it in 1 s needs more than 3 m/s^2.
+    fast = make_state((0.28, 0.0, 0.0), velocity=(0.95, 0.0, 0.0))
+    assert planner.settle_response().peaks(fast)[0] > 3.0 and not planner.near_goal(fast)
+    # Inside, but the settle would swing the load beyond a tight budget.
+    swinging = make_state((0.02, 0.0, 0.0), swing=(0.0, math.radians(3.0)))
+    assert coupled(budget=8.0).near_goal(swinging)
+    assert not coupled(budget=2.0).near_goal(swinging)
+    assert not GreedyPlanner(PAPER).near_goal(make_state((0.0, 0.0, 0.0)))
+
+
+def test_a_settle_that_ends_short_of_the_rule_hands_back_to_the_greedy_law():
+    """A knock during the settle: the settle ends where the rule does not hold, the greedy
+    policy brings the load back, and a second settle ends the plan."""
+    class Knocked(PaperModel):
+        steps = 0
+
+        def step(self, states, actions):
+            nxt = super().step(states, actions)
+            self.steps += 1
+            if self.steps == 175:  # inside the settle, which starts at 3.0-3.7 s here
+                nxt = np.array(nxt, float)
+                nxt[..., 9] += 0.6  # rad/s
+            return nxt
+
+    planner = coupled(budget=8.0)
+    simulator = Knocked()
+    result = rollout(planner, simulator, make_state((-2, -2, 1))[None])
+    states, actions = result.trajectory(0)
+    near = [planner.near_goal(s) for s in states[:170]]
+    assert any(near), 'the knock falls inside the settle'
+    assert result.reached[0] and result.arrival_time[0] > 4.0
+    assert float(np.max(swing_deg(hold(simulator, states[-1])))) <= 0.3
+
+
+def test_many_starts_give_each_start_its_own_plan():
+    starts = np.array([make_state(p) for p in ((-2, -2, 1), (1.0, 0.5, -0.5), (0.05, 0, 0))])
+    together = rollout(coupled(), PaperModel(), starts)
+    for n, start in enumerate(starts):
+        alone = rollout(coupled(), PaperModel(), start[None])
+        assert together.steps[n] == alone.steps[0]
+        np.testing.assert_array_equal(together.trajectory(n)[0], alone.trajectory(0)[0])
+
+
+def test_the_closed_loop_on_the_model_flies_the_settled_plan_exactly():
+    planner = coupled()
+    goal = np.array([0.0, 0.0, 1.0])
+    start = make_state((-1.0, 0.5, 1.4), swing=(0.05, -0.03))
+    plan = plan_flight(planner, start, goal, 15.0, ArrivalRule())
+    policy = ClosedLoopPolicy(coupled(), goal, start[:3], start[3:6], ArrivalRule(),
+                              feedback_gain=1.0)
+    swing = start[6:10]
+    arrived = []
+    for k in range(len(plan.actions)):
+        tick = policy.tick(k * plan.tau, swing)
+        np.testing.assert_allclose(tick.setpoint.acceleration, plan.actions[k], atol=1e-9)
+        arrived.append(tick.arrived)
+        swing = policy.model_swing(swing, tick.setpoint.acceleration)
+    end = policy.tick(len(plan.actions) * plan.tau, swing)
+    assert end.arrived and not any(arrived[-40:]), 'arrival counts once the settle has ended'
+    assert np.linalg.norm(end.setpoint.position - goal) < 0.01
+
+
+@pytest.mark.parametrize('bad', [-0.5, float('nan'), 6.0])
+def test_a_bad_settle_is_refused(bad):
+    with pytest.raises(ConfigError, match=r'settle_s must be a number in \[0, 5\] s'):
+        GreedyPlanner(COUPLED, settle_s=bad)
+
+
+def test_the_settle_action_is_clipped_to_the_action_limits():
+    gains = TerminalSettle(1.0).response(PaperModel()).gains
+    a = settle_action(gains, 0, make_state((0.0, 0.0, 0.0), velocity=(5.0, -5.0, 0.0)))
+    assert np.abs(a).max() == 3.0
