@@ -11,7 +11,7 @@ from swingfree_core.errors import ConfigError
 from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.argmax_scalar import quadratic_from_affine
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout, within_goal_horizon
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.planning.swing_budget import (
     brute_force_budget_argmax,
@@ -52,7 +52,8 @@ def test_budgeted_choice_is_the_brute_force_one(value, grid, budget):
     beyond = infeasible = 0
     for state in states_near_the_budget(60, budget, seed=int(budget * 10) + grid.size):
         ours = planner.action_index_one(state)
-        reference, _ = brute_force_budget_argmax(value, grid, MODEL, state,
+        aimed = planner.aimed_states(state[None])[0]  # the budget's braking horizon
+        reference, _ = brute_force_budget_argmax(value, grid, MODEL, aimed,
                                                  math.radians(budget))
         assert ours == reference, (state.tolist(), ours, reference)
         beyond += amplitude_deg(state) > budget
@@ -74,7 +75,8 @@ def test_budgeted_choice_on_the_fine_grid():
     for value in (PAPER, COUPLED):
         planner = GreedyPlanner(value, FINE_GRID, max_swing_deg=6.0)
         for state in states_near_the_budget(4, 6.0, seed=11, spread=(0.8, 1.05)):
-            ref, _ = brute_force_budget_argmax(value, FINE_GRID, MODEL, state, math.radians(6))
+            aimed = planner.aimed_states(state[None])[0]
+            ref, _ = brute_force_budget_argmax(value, FINE_GRID, MODEL, aimed, math.radians(6))
             assert planner.action_index_one(state) == ref
 
 
@@ -98,7 +100,7 @@ def test_budgeted_plans_are_exact_where_the_box_binds(start, budget):
     for n in range(len(states) - 1):
         ours = replay.action_index_one(states[n])
         if n in binding and binding.index(n) in checked:
-            shifted = within_goal_horizon(states[n][None], 6.0)[0]
+            shifted = replay.aimed_states(states[n][None])[0]
             ref, _ = brute_force_budget_argmax(COUPLED, FINE_GRID, MODEL, shifted,
                                                math.radians(budget))
             assert ours == ref, (n, states[n].tolist())
@@ -135,10 +137,11 @@ def test_a_plan_never_breaks_the_budget_on_its_own_model(start, budget):
             assert result.max_swing_deg()[0] < unbudgeted.max_swing_deg()[0]
 
 
-@pytest.mark.parametrize('simulator, growth', [(MODEL, 1e-9), (PendulumModel(), 0.1)],
+@pytest.mark.parametrize('simulator, growth', [(MODEL, 1e-9), (PendulumModel(), 0.5)],
                          ids=['own model', 'pendulum'])
 def test_a_swing_beyond_the_budget_never_grows_and_the_value_brings_it_back(simulator, growth):
-    """On the planning model the predicted swing never grows; on another it may, a little."""
+    """On the planning model the predicted swing never grows; on another, each step's model
+    error may add a little (here at most ``growth`` deg over where it started)."""
     state = np.zeros(10)
     state[:3] = (-1.0, 0.5, 0.3)
     state[6:8] = np.radians([12.0, -9.0])      # 15 deg, the budget is 5
@@ -148,10 +151,31 @@ def test_a_swing_beyond_the_budget_never_grows_and_the_value_brings_it_back(simu
     amp = amplitude_deg(states)
     back = int(np.argmax(amp <= 5.0 + 1e-6))
     assert 0 < back < 60, 'back within the budget in about a second'
-    assert np.all(np.diff(amp[:back + 1]) <= growth)
+    if simulator is MODEL:
+        assert np.all(np.diff(amp[:back + 1]) <= 1e-9)
+    assert amp[:back + 1].max() <= amp[0] + growth
     assert planner.budget_exceeded_steps >= back - 1
-    assert amp[back:].max() <= 5.0 + 10 * growth, 'and it stays within once back'
+    assert amp[back:].max() <= 5.0 + growth, 'and it stays within once back'
     assert result.reached[0] and result.steps[0] * 0.02 < 5.0
+
+
+@pytest.mark.parametrize('value, budget', [(COUPLED, 5.0), (COUPLED, 10.0), (PAPER, 5.0)],
+                         ids=['coupled 5', 'coupled 10', 'paper 5'])
+def test_knocked_starts_arrive_instead_of_orbiting_the_goal(value, budget):
+    """Starts with up to 15 deg of swing, far beyond a small budget: the budget cannot brake
+    the speed a far aim asks for, and without the braking horizon some of these plans orbit
+    the goal at the budget's swing and leave (``bench/budget_robustness.py``)."""
+    rng = np.random.default_rng(7)
+    for _ in range(12):
+        swing = np.radians(rng.uniform(5, 15)) * rng.normal(size=2) / np.sqrt(2)
+        start = np.zeros(10)
+        start[:3] = rng.uniform(-3, 3, 3)
+        start[6:8] = swing
+        planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=1.0)
+        result = rollout(planner, MODEL, start[None])
+        states, _ = result.trajectory(0)
+        assert result.reached[0], start.tolist()
+        assert np.linalg.norm(states[:, :3], axis=1).max() <= np.linalg.norm(start[:3]) + 1.0
 
 
 @pytest.mark.parametrize('bad', [-1.0, float('nan'), float('inf')])

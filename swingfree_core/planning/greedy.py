@@ -25,6 +25,7 @@ from ..dynamics.protocol import Dynamics
 from ..dynamics.state import STATE_DIM, swing_deg
 from ..errors import ConfigError
 from .actions import ActionGrid
+from .aim import GoalAim
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule, swing_amplitude_sq
@@ -39,7 +40,7 @@ from .swing_budget import (
 )
 from .value import PsiBatch, ValueFunction
 
-__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'within_goal_horizon', 'FINE_GRID']
+__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
 
 FINE_GRID = ActionGrid((-ACTION_LIMIT_M_S2,) * 3, (ACTION_LIMIT_M_S2,) * 3, ACTION_STEP_M_S2)
 
@@ -56,7 +57,8 @@ class GreedyPlanner:
     method : ``exact`` (fast exact grid argmax) or ``brute`` (full enumeration)
     max_swing_deg : swing budget [deg]: every action keeps the predicted swing of the next
         state within it while some action can (:mod:`.swing_budget`); 0: none
-    goal_horizon_m : aim at most this far [m] along the line to the goal; 0: at the goal
+    goal_horizon_m : aim at most this far [m] along the line to the goal; 0: at the goal (with
+        a budget the planner also aims no further than the budget can brake from, :mod:`.aim`)
     settle_s : near the goal, a finite-horizon LQR of this duration [s] flies the last
         stretch to rest (:mod:`.settle`; in :func:`rollout` and the closed loop); 0: none
     """
@@ -88,6 +90,8 @@ class GreedyPlanner:
         load = getattr(self.model, 'load', None)
         # omega^2 = g / L of the planning model's pendulum [1/s^2] (the budget's amplitude).
         self._omega2: float = load.gravity / load.cable_length if load is not None else 1.0
+        #: Where plans aim: the goal, or a point on the way (goal and braking horizons).
+        self.aim = GoalAim.of(self.goal_horizon_m, self.max_swing_deg, self._omega2)
         self._terms = None if isinstance(value, PsiBatch) else value.weight_terms
         self._lower = grid.lower.tolist()
         self._counts = [int(n) for n in grid.counts]
@@ -115,23 +119,24 @@ class GreedyPlanner:
             value = value.take(np.arange(len(states)) if rows is None else rows)
         elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
             return self.grid.values(np.array([self.action_index_one(states[0])]))
-        if self.goal_horizon_m > 0.0:
-            states = within_goal_horizon(states, self.goal_horizon_m)
+        aimed = self.aimed_states(states)
         solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
-        idx = solve(value, self.grid, self.model, states)
+        idx = solve(value, self.grid, self.model, aimed)
         if self._budget2 is not None:
-            idx = self._within_budget(value, states, idx)
+            idx = self._within_budget(value, states, aimed, idx)
         return self.grid.values(idx)
 
-    def _within_budget(self, value, states: np.ndarray, idx: np.ndarray) -> np.ndarray:
-        """Replace the rows whose action breaks the budget by the constrained solution."""
-        amp2 = swing_amplitude_sq(self.model.step(states, self.grid.values(idx)), self._omega2)
+    def _within_budget(self, value, states: np.ndarray, aimed: np.ndarray,
+                       idx: np.ndarray) -> np.ndarray:
+        """Replace the rows whose action breaks the budget by the constrained solution
+        (``aimed``: the states as the planner aims from them, :meth:`aimed_states`)."""
+        amp2 = swing_amplitude_sq(self.model.step(aimed, self.grid.values(idx)), self._omega2)
         for n in np.flatnonzero(amp2 > self._budget2):
             one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
             if self.method == 'brute':
-                idx[n] = brute_force_budget_argmax(one, self.grid, self.model, states[n],
+                idx[n] = brute_force_budget_argmax(one, self.grid, self.model, aimed[n],
                                                    math.radians(self.max_swing_deg))[0]
-            else:
+            else:  # it aims from the state itself
                 idx[n] = self._solve_one(states[n], one.weight_terms)[0]
         return idx
 
@@ -144,7 +149,7 @@ class GreedyPlanner:
         return self._solve_one(state, self._terms)
 
     def _solve_one(self, state, terms):
-        shift = self._horizon_shift(state)
+        shift = self.aim.shift_one(state)
         if shift is not None:
             state = [state[0] + shift[0], state[1] + shift[1], state[2] + shift[2]] + \
                 [float(x) for x in state[3:]]
@@ -152,16 +157,15 @@ class GreedyPlanner:
         Qu, u = quadratic_from_affine(c, B, terms, self._lower, self.grid.step)
         idx = exact_grid_argmax_one(Qu, u, self._counts)
         if self._budget2 is not None:
-            # Beyond the budget (a start or a knock), the swing may not grow: the value,
-            # which damps it, chooses among the actions that keep it from growing.
+            # Beyond the budget (a start, a knock, model error) the swing may not grow: the
+            # value, which damps it, chooses among the actions that keep it from growing.
             budget2 = effective_budget2(state, self._budget2, self._omega2)
+            feasible = True
             if self._next_swing2(c, B, idx) > budget2:
                 K, k, k0 = budget_quadratic(c, B, self._lower, self.grid.step, self._omega2)
                 idx, feasible, self._warm = constrained_argmax_one(
                     Qu, u, self._counts, K, k, k0, budget2, self._hint, self._warm, idx)
-                if not (feasible and budget2 <= self._budget2):
-                    self.budget_exceeded_steps += 1
-            elif budget2 > self._budget2:
+            if not feasible or budget2 > self._budget2:
                 self.budget_exceeded_steps += 1
             self._hint = idx
         if shift is not None:  # c is the next state of the true position again
@@ -190,32 +194,9 @@ class GreedyPlanner:
         e = [c[j] + B[j][0] * a0 + B[j][1] * a1 + B[j][2] * a2 for j in SWING_ROWS]
         return e[0] * e[0] + e[1] * e[1] + (e[2] * e[2] + e[3] * e[3]) / self._omega2
 
-    def _horizon_shift(self, state):
-        """The position offset that puts the goal at most ``goal_horizon_m`` away, or None.
-
-        A quadratic value asks for a speed that grows with the distance; far from the goal
-        that is more than the actions (or the swing budget) can brake from in time, and the
-        plan overshoots. Aiming at a point on the way, no further than the horizon, keeps the
-        speed to what the value asks at that distance.
-        """
-        if self.goal_horizon_m <= 0.0:
-            return None
-        x, y, z = float(state[0]), float(state[1]), float(state[2])
-        d = math.sqrt(x * x + y * y + z * z)
-        if d <= self.goal_horizon_m:
-            return None
-        f = self.goal_horizon_m / d - 1.0
-        return (x * f, y * f, z * f)
-
-
-def within_goal_horizon(states: np.ndarray, horizon: float) -> np.ndarray:
-    """States with the goal moved to at most ``horizon`` [m] away (see
-    :meth:`GreedyPlanner._horizon_shift`)."""
-    d = np.linalg.norm(states[:, :3], axis=1)
-    scale = np.where(d > horizon, horizon / np.maximum(d, 1e-300), 1.0)
-    out = states.copy()
-    out[:, :3] *= scale[:, None]
-    return out
+    def aimed_states(self, states: np.ndarray) -> np.ndarray:
+        """States (N, 10) with the goal moved to where the planner aims (:mod:`.aim`)."""
+        return self.aim.aimed(states)
 
 
 @dataclass

@@ -289,7 +289,14 @@ def _fallback_weight(K, Qu, u, counts) -> float:
 
 def effective_budget2(state, budget2: float, omega2: float) -> float:
     """The squared budget a step is held to: the budget, or the state's own predicted swing
-    where that is beyond it (the swing may not grow)."""
+    where that is beyond it (a start, a knock, a model that is not the planning model): the
+    swing may not grow.
+
+    Demanding that it shrink instead (``b + 0.9 (A - b)`` per step, the no-growth rule where
+    no action can) recovers more slowly and sends some plans into orbit around the goal:
+    at a pendulum's turning point one step's action barely changes its amplitude, and the
+    value, held to the boundary, trades the goal for it (``docs/method.md``).
+    """
     now = (state[6] * state[6] + state[7] * state[7]
            + (state[8] * state[8] + state[9] * state[9]) / omega2)
     return max(budget2, float(now))
