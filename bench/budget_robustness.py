@@ -1,6 +1,6 @@
 """Does every budgeted plan arrive? Random starts in [-3,3]^3 with up to 15 deg of swing (a
 knock before the plan), under swing budgets of 5-15 deg, for the coupled planner (6 m goal
-horizon, 1 s settle) and the paper preset, at several values of the braking horizon
+horizon, 1.2 s settle) and the paper preset, at several values of the braking horizon
 ``BRAKING_HORIZON_M`` (at a distance d the plan aims at most sqrt(that tan(budget) d)
 ahead, ``swingfree_core/planning/aim.py``); with each, the
 (-20,-20,15) start on the paper model and over noisy trials. Side by side in one run.
@@ -25,7 +25,7 @@ from swingfree_core.planning.aim import GoalAim
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
-VALUES = {'coupled': ('psi_coupled.yaml', 6.0, 1.0), 'paper preset': ('psi_3d.yaml', 0.0, 0.0)}
+VALUES = {'coupled': ('psi_coupled.yaml', 6.0, 1.2), 'paper preset': ('psi_3d.yaml', 0.0, 0.0)}
 BUDGETS = {'coupled': (5.0, 8.0, 10.0, 15.0), 'paper preset': (5.0, 8.0)}
 
 

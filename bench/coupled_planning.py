@@ -3,7 +3,7 @@ preset in the same run.
 
 * one 750-step-capped plan from (-2,-2,1) on the paper model (``rollout``), for the paper
   preset, the coupled value without a budget, and with budgets of 10 and 6 deg (the coupled
-  ones with the preset's 1 s settle);
+  ones with the preset's 1.2 s settle);
 * one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
   the per-tick cost of the policy;
 * one plan from (-20,-20,15) with the 15 deg budget, the 6 m goal horizon and the settle.
@@ -27,9 +27,9 @@ from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0),
-         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.0),
-         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 6.0, 1.0),
-         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 6.0, 1.0)}
+         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2),
+         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 6.0, 1.2),
+         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 6.0, 1.2)}
 
 
 def planner(name: str) -> GreedyPlanner:
@@ -63,7 +63,7 @@ def main() -> None:
             row['plan_ms'].append(ms)
             row['action_us'].append(tick_us)
     far_planner = GreedyPlanner(load_psi_file(PARAMS / 'psi_coupled.yaml'), max_swing_deg=15.0,
-                                goal_horizon_m=6.0, settle_s=1.0)
+                                goal_horizon_m=6.0, settle_s=1.2)
     far = [plan_ms(far_planner, (-20.0, -20.0, 15.0))[0]
            for _ in range(max(3, args.repeats // 3))]
     base = statistics.median(out['paper preset']['plan_ms'])

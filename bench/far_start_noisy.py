@@ -1,6 +1,6 @@
-"""From (-20,-20,15): the coupled planner with its 15 deg budget and 6 m goal horizon against
-the paper preset, over noisy-simulator trials (each its own noise seed), and once on the
-paper and pendulum models. Reached share, arrival time and max swing.
+"""From (-20,-20,15): the coupled planner with its 15 deg budget, 6 m goal horizon and 1.2 s
+settle against the paper preset, over noisy-simulator trials (each its own noise seed), and
+once on the paper and pendulum models. Reached share, arrival time and max swing.
 
     python bench/far_start_noisy.py [--trials 100]
 """
@@ -18,8 +18,9 @@ from swingfree_core.planning.psi_file import load_psi_file
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 
 
-def fly(value, budget, horizon, simulator, seed):
-    planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=horizon)
+def fly(value, budget, horizon, settle, simulator, seed):
+    planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=horizon,
+                            settle_s=settle)
     start = np.zeros((1, 10))
     start[0, :3] = (-20.0, -20.0, 15.0)
     result = rollout(planner, make_model(simulator, seed=seed), start)
@@ -31,11 +32,13 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--trials', type=int, default=100)
     args = ap.parse_args()
-    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0),
-             'coupled, 15 deg, 6 m': (load_psi_file(PARAMS / 'psi_coupled.yaml'), 15.0, 6.0)}
+    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0),
+             'coupled, 15 deg, 6 m, 1.2 s settle': (load_psi_file(PARAMS / 'psi_coupled.yaml'),
+                                                    15.0, 6.0, 1.2)}
     out = {}
-    for name, (value, budget, horizon) in cases.items():
-        runs = [fly(value, budget, horizon, 'noisy', seed) for seed in range(args.trials)]
+    for name, (value, budget, horizon, settle) in cases.items():
+        runs = [fly(value, budget, horizon, settle, 'noisy', seed)
+                for seed in range(args.trials)]
         reached = [r for r in runs if r[0]]
         out[name] = {
             'noisy_trials': args.trials, 'noisy_reached_pct': 100.0 * len(reached) / len(runs),
@@ -43,7 +46,8 @@ def main() -> None:
             'noisy_max_swing_deg_mean': float(np.mean([r[2] for r in runs])),
             'noisy_max_swing_deg_worst': float(np.max([r[2] for r in runs])),
             **{f'{sim}_{key}': figure for sim in ('paper', 'pendulum') for key, figure in zip(
-                ('reached', 'arrival_s', 'max_swing_deg'), fly(value, budget, horizon, sim, 0))}}
+                ('reached', 'arrival_s', 'max_swing_deg'),
+                fly(value, budget, horizon, settle, sim, 0))}}
     print(json.dumps(out, indent=1))
 
 

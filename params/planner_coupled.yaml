@@ -1,5 +1,5 @@
 # The coupled planner (docs/method.md, "Beyond the paper's planner"): the coupled value
-# function under a 10 deg swing budget, aiming at most 6 m ahead, with a 1 s terminal settle.
+# function under a 10 deg swing budget, aiming at most 6 m ahead, with a 1.2 s terminal settle.
 # Everything else as in planner.yaml, whose defaults are the paper's planner.
 #   ros2 run swingfree_ros planner_node --ros-args --params-file params/planner_coupled.yaml
 swingfree_planner:
@@ -7,4 +7,4 @@ swingfree_planner:
     psi_file: psi_coupled.yaml  # the installed params/psi_coupled.yaml
     max_swing_deg: 10.0         # deg, swing budget
     goal_horizon: 6.0           # m
-    settle_s: 1.0               # s, the terminal settle (LQR to rest)
+    settle_s: 1.2               # s, the terminal settle (LQR to rest)

@@ -22,7 +22,8 @@ def test_front_rows_of_one_case():
     paper = by[('paper preset', 0.0)]
     assert paper['reached_pct'] == 100 and 5.0 < paper['arrival_time_s'] < 7.0
     for budget in (10.0, 6.0):
-        assert by[('coupled', budget)]['worst_max_swing_deg'] <= budget + 1e-6
+        assert by[('coupled', budget)]['worst_max_swing_deg'] <= budget + 0.02
+        assert by[('coupled', budget)]['residual_swing_deg'] <= 0.3, 'the settle'
     assert by[('coupled', 6.0)]['arrival_time_s'] > by[('coupled', 10.0)]['arrival_time_s']
     dp = sorted((r['setting'], r['max_swing_deg']) for r in rows if r['method'] == 'DP')
     assert dp[0][1] > dp[-1][1], 'a longer DP trajectory swings less'

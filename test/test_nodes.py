@@ -279,8 +279,11 @@ def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away
     try:
         assert other.spin_until(lambda: len(other.setpoints) > 5, 20.0), coupled_node.output()
         coupled = other.request(goal, start=start)
-        expected = _core_steps('psi_coupled.yaml', start, goal, max_swing_deg=10.0,
-                               goal_horizon_m=6.0)
+        params = preset['swingfree_planner']['ros__parameters']
+        expected = _core_steps('psi_coupled.yaml', start, goal,
+                               max_swing_deg=params['max_swing_deg'],
+                               goal_horizon_m=params['goal_horizon'],
+                               settle_s=params['settle_s'])
         assert abs(len(coupled.poses) - 1 - expected) <= 2
         assert len(paper.poses) > len(coupled.poses) + 25, 'the coupled plan is faster'
     finally:
@@ -292,6 +295,7 @@ def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away
 @pytest.mark.parametrize('params, message', [
     ({'max_swing_deg': -1.0}, "parameter 'max_swing_deg' = -1 is out of range"),
     ({'goal_horizon': 'far'}, "parameter 'goal_horizon'"),
+    ({'settle_s': 9.0}, "parameter 'settle_s' = 9 is out of range"),
     ({'psi_file': 'psi_none.yaml'}, 'psi_none.yaml: psi file not found'),
 ])
 def test_a_bad_budget_horizon_or_preset_stops_the_node_with_one_line(ros, tmp_path, params,

@@ -24,7 +24,7 @@ PAPER = load_psi_file(params_dir() / 'psi_3d.yaml')
 OMEGA2 = 9.81 / 0.62
 
 
-def coupled(budget=8.0, settle=1.0):
+def coupled(budget=8.0, settle=1.2):
     return GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=settle)
 
 
@@ -89,9 +89,10 @@ def test_it_hands_over_only_where_the_settle_is_within_the_limits():
     fast = make_state((0.28, 0.0, 0.0), velocity=(0.95, 0.0, 0.0))
     assert planner.settle_response().peaks(fast)[0] > 3.0 and not planner.near_goal(fast)
     # Inside, but the settle would swing the load beyond a tight budget.
-    swinging = make_state((0.02, 0.0, 0.0), swing=(0.0, math.radians(3.0)))
+    swinging = make_state((0.01, 0.0, 0.0), swing=(0.0, math.radians(0.3)))
     assert coupled(budget=8.0).near_goal(swinging)
-    assert not coupled(budget=2.0).near_goal(swinging)
+    assert math.degrees(coupled().settle_response().peaks(swinging)[1]) > 0.4
+    assert not coupled(budget=0.4).near_goal(swinging)
     assert not GreedyPlanner(PAPER).near_goal(make_state((0.0, 0.0, 0.0)))
 
 

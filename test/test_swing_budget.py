@@ -171,7 +171,7 @@ def test_knocked_starts_arrive_instead_of_orbiting_the_goal(value, budget):
         start = np.zeros(10)
         start[:3] = rng.uniform(-3, 3, 3)
         start[6:8] = swing
-        planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=1.0)
+        planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=1.2)
         result = rollout(planner, MODEL, start[None])
         states, _ = result.trajectory(0)
         assert result.reached[0], start.tolist()

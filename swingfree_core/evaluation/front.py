@@ -2,7 +2,8 @@
 maximum swing of every method.
 
 * the paper preset: the greedy policy of the paper's psi (``params/psi_3d.yaml``, its mean);
-* the coupled planner (``params/psi_coupled.yaml``) at several swing budgets;
+* the coupled planner (``params/psi_coupled.yaml``) at several swing budgets, with the
+  preset's goal horizon and terminal settle;
 * DP, ZV, ZVD, cubic and minimum jerk at several durations.
 
 A greedy plan's arrival time is when the arrival rule first holds; a fixed-duration baseline
@@ -42,8 +43,10 @@ DURATIONS_S = {'(-2,-2,1)': (3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0),
                '[4,5]^3': (4.5, 5.0, 6.0, 7.0, 8.0, 10.0),
                '(-20,-20,15)': (9.0, 10.0, 11.0, 12.0, 14.0)}
 BASELINES = ('DP', 'ZV', 'ZVD', 'cubic', 'minimum jerk')
-#: The coupled planner's goal horizon [m] (``GreedyPlanner.goal_horizon_m``).
+#: The coupled planner's goal horizon [m] and terminal settle [s], the preset's
+#: (``params/planner_coupled.yaml``).
 COUPLED_GOAL_HORIZON_M = 6.0
+COUPLED_SETTLE_S = 1.2
 
 
 @dataclass(frozen=True)
@@ -58,6 +61,7 @@ class FrontCase:
     seed: int = 0
     budgets: tuple = BUDGETS_DEG
     goal_horizon_m: float = COUPLED_GOAL_HORIZON_M
+    settle_s: float = COUPLED_SETTLE_S
 
 
 def _baseline(name: str, start: np.ndarray, duration: float, load: LoadParams):
@@ -87,14 +91,14 @@ def _row(case: FrontCase, method: str, setting: float, reached, arrival, max_swi
             if reached.any() else None}
 
 
-def _greedy(case: FrontCase, method: str, value, budget: float, horizon: float, starts,
-            sim_factory, load) -> dict:
+def _greedy(case: FrontCase, method: str, value, budget: float, horizon: float,
+            settle: float, starts, sim_factory, load) -> dict:
     arrival_rule = ArrivalRule.for_load(load)
     reached, arrival, max_swing, residual = [], [], [], []
     for n, start in enumerate(starts):
         sim = sim_factory(n)
         planner = GreedyPlanner(value, FINE_GRID, PaperModel(load), max_swing_deg=budget,
-                                goal_horizon_m=horizon)
+                                goal_horizon_m=horizon, settle_s=settle)
         result = rollout(planner, sim, start[None], MAX_DURATION_S, arrival_rule)
         states, _ = result.trajectory(0)
         reached.append(bool(result.reached[0]))
@@ -130,12 +134,12 @@ def front_case(case: FrontCase) -> list[dict]:
     def sim_factory(n: int):
         return make_simulator(case.simulator, load, seed=case.seed * 1000 + n)
 
-    rows = [_greedy(case, 'paper preset', ValueFunction(case.paper_psi), 0.0, 0.0, starts,
-                    sim_factory, load)]
+    rows = [_greedy(case, 'paper preset', ValueFunction(case.paper_psi), 0.0, 0.0, 0.0,
+                    starts, sim_factory, load)]
     coupled = CoupledValue(case.coupled_psi)
     for budget in case.budgets:
-        rows.append(_greedy(case, 'coupled', coupled, budget, case.goal_horizon_m, starts,
-                            sim_factory, load))
+        rows.append(_greedy(case, 'coupled', coupled, budget, case.goal_horizon_m,
+                            case.settle_s, starts, sim_factory, load))
     for name in BASELINES:
         for duration in DURATIONS_S[case.start_set]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)

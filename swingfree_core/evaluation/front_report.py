@@ -47,6 +47,7 @@ def _plot(path: Path, rows: list[dict], simulator: str, start_sets) -> None:
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(start_sets), figsize=(4.6 * len(start_sets), 4.2))
     axes = np.atleast_1d(axes)
+    handles: dict = {}  # one legend entry per method drawn in any panel
     for ax, start_set in zip(axes, start_sets):
         for method, (marker, colour) in MARKERS.items():
             pts = sorted((r['arrival_time_s'], r['max_swing_deg']) for r in rows
@@ -56,14 +57,15 @@ def _plot(path: Path, rows: list[dict], simulator: str, start_sets) -> None:
             if not pts:
                 continue
             t, s = zip(*pts)
-            ax.plot(t, s, marker=marker, color=colour, label=method,
-                    linestyle='none' if method == 'paper preset' else '-',
-                    markersize=11 if method == 'paper preset' else 5)
+            handles[method], = ax.plot(t, s, marker=marker, color=colour, label=method,
+                                       linestyle='none' if method == 'paper preset' else '-',
+                                       markersize=11 if method == 'paper preset' else 5)
         ax.set_title(f'{start_set}, {simulator}')
         ax.set_xlabel('arrival time [s]')
         ax.set_ylabel('max swing [deg]')
         ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize=8)
+    order = [m for m in MARKERS if m in handles]
+    axes[0].legend([handles[m] for m in order], order, fontsize=8)
     _save(fig, path)
 
 
@@ -79,7 +81,8 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
     files = []
     lines = ['# Time against swing, every method (`swingfree evaluate --experiment front`)', '',
              'Arrival time and max swing are means over the trials that arrived; the '
-             'coupled planner at each swing budget, the baselines at each duration.', '']
+             "coupled planner at each swing budget (with the preset's 6 m goal horizon and "
+             '1.2 s terminal settle), the baselines at each duration.', '']
     for sim in simulators:
         png = out / f'front_{sim}.png'
         _plot(png, rows, sim, start_sets)

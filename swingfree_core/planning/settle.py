@@ -7,9 +7,10 @@ swing left, which the hold that follows turns into ~1 deg of residual swing
 (``docs/results.md``). Driving the grid greedy to a tighter rule takes 2-3 s more.
 
 The settle hands over once the state is *near* (:class:`TerminalSettle`): the backward
-Riccati recursion on the planning model linearized at the goal (the DP baseline's, with its
-cost) gives a time-varying feedback ``a_k = -K_k x_k`` that ends at rest at the goal with no
-swing after ``duration_s``; its actions are continuous, clipped to the action limits. The
+Riccati recursion on the planning model linearized at the goal (the DP baseline's, with a
+heavier swing weight, :data:`SETTLE_COST`) gives a time-varying feedback ``a_k = -K_k x_k``
+that ends at rest at the goal with no swing after ``duration_s``; its actions are
+continuous, clipped to the action limits. The
 plan ends when the settle does, if the arrival rule holds then; if it does not (another
 model, a disturbance), the greedy policy takes over again and settles anew once near.
 
@@ -28,8 +29,8 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
 
-__all__ = ['DPCost', 'SettleResponse', 'TerminalSettle', 'linearize', 'lqr_gains',
-           'settle_action']
+__all__ = ['DPCost', 'SETTLE_COST', 'SettleResponse', 'TerminalSettle', 'linearize',
+           'lqr_gains', 'settle_action']
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,13 @@ def lqr_gains(duration: float, model: PaperModel | None = None, cost: DPCost = D
     return gains
 
 
+#: The settle's cost: the DP baseline's with 100 times its swing and rate weights and 10 times its
+#: terminal weight (which keeps the terminal state the one that counts). With the
+#: baseline's own, the settle swung the load up to the budget from [-1,1]^3 (4.4 deg mean
+#: against the greedy's 3.0; ``docs/method.md``).
+SETTLE_COST = DPCost(w_swing=5000.0, w_rate=500.0, w_terminal=1e7)
+
+
 @dataclass(frozen=True)
 class SettleResponse:
     """The settle's LQR and its response on the linearized planning model, where it is
@@ -97,9 +105,10 @@ class SettleResponse:
     swing_map: np.ndarray
 
     @classmethod
-    def of(cls, duration: float, model: PaperModel) -> 'SettleResponse':
+    def of(cls, duration: float, model: PaperModel, cost: DPCost = DPCost()
+           ) -> 'SettleResponse':
         A, B = linearize(model)
-        gains = lqr_gains(duration, model)
+        gains = lqr_gains(duration, model, cost)
         omega = math.sqrt(model.load.gravity / model.load.cable_length)
         scale = np.diag([1.0, 1.0, 1.0 / omega, 1.0 / omega])
         phi = np.eye(10)
@@ -128,18 +137,18 @@ class TerminalSettle:
     settle then lasts ``duration_s`` [s]. States are relative to the goal
     (:mod:`..dynamics.state`).
 
-    The defaults come from a sweep (``docs/results.md``): a 0.6 s settle is never within the
-    action limits from where the greedy plan passes, and 0.8 s hands over later than 1 s.
+    The defaults come from sweeps (``docs/method.md``, "The terminal settle").
     """
 
     duration_s: float
     radius_m: float = 0.3
     speed_m_s: float = 1.0
     swing_deg: float = 10.0
+    cost: DPCost = SETTLE_COST
 
     def response(self, model: PaperModel) -> SettleResponse:
         """The settle's LQR and its response for the planning model."""
-        return SettleResponse.of(self.duration_s, model)
+        return SettleResponse.of(self.duration_s, model, self.cost)
 
     def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
         """Whether the settle takes over at ``state`` (10 floats); ``max_swing_deg`` > 0 is
