@@ -43,10 +43,11 @@ def main() -> int:
     env.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
     params = REPO / 'params'
 
-    print('== 1. one plan from (-2, -2, 1) to the origin, paper model: the coupled planner '
-          "under a 10 deg swing budget, then the paper's ==")
+    print('== 1. one plan from (-2, -2, 1) to the origin, paper model: the coupled preset '
+          "(10 deg swing budget, 6 m goal horizon, 1.2 s settle), then the paper's ==")
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
-          '10', '--start', '-2', '-2', '1', '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
+          '10', '--goal-horizon', '6', '--settle', '1.2', '--start', '-2', '-2', '1',
+          '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
           '1', '--plot', out / 'plan_paper.png'])
 

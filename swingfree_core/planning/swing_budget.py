@@ -20,16 +20,20 @@ angle rows of the action matter), and the value loss is the positive definite ``
 :mod:`swingfree_core.planning.argmax`:
 
 1. The unconstrained optimum; if it satisfies the budget it is the answer.
-2. A multiplier ``lam``: geometric bisection on the grid minimizers of ``q + lam C`` (the
-   unconstrained solver again), between one that breaks the budget and one that keeps it.
-   The feasible minimizers met on the way bound the answer, ``q <= r^2``.
-3. If none was feasible, the grid minimizer of ``C + eps q``: if even that breaks the budget
-   it is the fallback answer, otherwise it gives the bound.
-4. Every feasible ``u`` with ``q(u) <= r^2`` has ``q + lam (C - b^2) <= r^2``, an ellipsoid
-   that is small for a good multiplier. Its x-range is exact (minimizing over y, with z in
-   the grid's range); at each x so is its y-range; at each (x, y), ``C <= b^2`` is an interval
-   in z and ``q`` a convex parabola in z, so the best feasible z is the rounding of the
-   parabola's vertex clamped into the interval. The best of these is the answer.
+2. A multiplier ``lam`` and feasible grid points, which bound the answer, ``q <= r^2``
+   (:mod:`.budget_multiplier`): the multiplier of the problem over real actions in the
+   grid's box, and the grid points around its solution; where that cannot help, geometric
+   bisection on the grid minimizers of ``q + lam C``.
+3. If no point was feasible, the grid minimizer of ``C + eps q``: if even that breaks the
+   budget it is the fallback answer, otherwise it gives the bound.
+4. Every feasible ``u`` with ``q(u) <= r^2`` has ``L(u) = q + lam (C - b^2) + box <= r^2``
+   (``box``: the bounds' KKT terms, at most 0 in the box), an ellipsoid that is small for a
+   good multiplier, and lies in ``q <= r^2`` and ``C <= b^2``. The x-range common to the
+   three is exact (:mod:`.quadric_ranges`; minimizing over y, with z in the grid's range); at
+   each x so is the common y-range; at each (x, y) the budget and the ellipsoid are
+   intervals in z and ``q`` a convex parabola in z, so the best feasible z is the rounding of
+   the parabola's vertex clamped into both. The best of these is the answer; numpy searches the large
+   regions.
 
 The previous step's answer and warm start (``hint``, ``warm``: its multiplier and the box
 bounds that held) only make it faster.
