@@ -32,8 +32,8 @@ angle rows of the action matter), and the value loss is the positive definite ``
    three is exact (:mod:`.quadric_ranges`; minimizing over y, with z in the grid's range); at
    each x so is the common y-range; at each (x, y) the budget and the ellipsoid are
    intervals in z and ``q`` a convex parabola in z, so the best feasible z is the rounding of
-   the parabola's vertex clamped into both. The best of these is the answer; numpy searches the large
-   regions.
+   the parabola's vertex clamped into both. The best of these is the answer; numpy searches
+   the large regions.
 
 The previous step's answer and warm start (``hint``, ``warm``: its multiplier and the box
 bounds that held) only make it faster.
