@@ -38,6 +38,12 @@ from .runner import spin_until
 __all__ = ['MissionClient', 'load_waypoints', 'main']
 
 
+#: A refusal the planner gives while it has had no vehicle pose yet, and how long the mission
+#: retries it [s] before it counts as a failed waypoint.
+NOT_READY = 'no vehicle pose received yet'
+PLANNER_READY_TIMEOUT_S = 10.0
+
+
 def load_waypoints(path: str | Path) -> tuple[str, np.ndarray]:
     """(frame id, waypoints (n, 3) [m]) of a mission file."""
     doc = load_yaml(path, 'mission file')
@@ -178,6 +184,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'   (the load is knocked 2 s into flight {k}: 0.43 m/s across the '
                       'cable, 40 deg/s)', flush=True)
             result = node.fly_to(frame_id, waypoint, args.hold, args.settle, knock)
+            # The planner may not have heard the vehicle yet when the mission has (DDS
+            # discovery is per subscription): that refusal is retried, not a failed waypoint.
+            deadline = time.monotonic() + PLANNER_READY_TIMEOUT_S
+            while (not result['ok'] and NOT_READY in result['reason']
+                   and time.monotonic() < deadline):
+                node.spin_until(lambda: False, 0.25)
+                result = node.fly_to(frame_id, waypoint, args.hold, args.settle, knock)
             results.append(result)
             if args.json:
                 continue
