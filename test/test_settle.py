@@ -96,28 +96,38 @@ def test_it_hands_over_only_where_the_settle_is_within_the_limits():
     assert not GreedyPlanner(PAPER).near_goal(make_state((0.0, 0.0, 0.0)))
 
 
-def test_a_settle_that_ends_short_of_the_rule_hands_back_to_the_greedy_law():
-    """A knock during the settle: the settle ends where the rule does not hold, the greedy
-    policy brings the load back, and a second settle ends the plan."""
+def on_the_grid(action) -> bool:
+    return bool(np.allclose(np.round(np.asarray(action) / 0.05) * 0.05, action, atol=1e-9))
+
+
+@pytest.mark.parametrize('kick, settle_goes_on', [(0.6, False), (0.02, True)],
+                         ids=['knock', 'nudge'])
+def test_a_knock_during_the_settle_hands_back_to_the_greedy_law(kick, settle_goes_on):
+    """A knock inside the settle (0.6 rad/s, about 9 deg more amplitude) puts the rest of it
+    beyond the budget: the greedy law takes over at once (its actions are on the grid, the
+    settle's are not), brings the load back, and a second settle ends the plan. A nudge
+    (0.02 rad/s) leaves the settle on its course."""
     class Knocked(PaperModel):
         steps = 0
 
         def step(self, states, actions):
             nxt = super().step(states, actions)
             self.steps += 1
-            if self.steps == 175:  # inside the settle, which starts at 3.0-3.7 s here
+            if self.steps == 175:
                 nxt = np.array(nxt, float)
-                nxt[..., 9] += 0.6  # rad/s
+                nxt[..., 9] += kick  # rad/s
             return nxt
 
     planner = coupled(budget=8.0)
     simulator = Knocked()
     result = rollout(planner, simulator, make_state((-2, -2, 1))[None])
     states, actions = result.trajectory(0)
-    near = [planner.near_goal(s) for s in states[:170]]
-    assert any(near), 'the knock falls inside the settle'
-    assert result.reached[0] and result.arrival_time[0] > 4.0
+    assert not on_the_grid(actions[174]), 'the knock falls inside the settle'
+    assert on_the_grid(actions[175]) != settle_goes_on
+    assert result.reached[0]
     assert float(np.max(swing_deg(hold(simulator, states[-1])))) <= 0.3
+    amp = np.degrees(ArrivalRule().swing_amplitude(states[176:]))
+    assert amp.max() <= np.degrees(ArrivalRule().swing_amplitude(states[175])) + 0.5
 
 
 def test_many_starts_give_each_start_its_own_plan():
@@ -158,3 +168,25 @@ def test_the_settle_action_is_clipped_to_the_action_limits():
     gains = TerminalSettle(1.0).response(PaperModel()).gains
     a = settle_action(gains, 0, make_state((0.0, 0.0, 0.0), velocity=(5.0, -5.0, 0.0)))
     assert np.abs(a).max() == 3.0
+
+
+def test_in_the_closed_loop_a_knock_ends_the_settle_and_a_new_one_follows():
+    planner = coupled()
+    goal = np.array([0.0, 0.0, 1.0])
+    start = make_state((-2.0, -2.0, 1.0))
+    policy = ClosedLoopPolicy(planner, goal, start[:3], start[3:6], ArrivalRule(),
+                              feedback_gain=1.0)
+    swing, actions, knocked_at = start[6:10], [], None
+    for k in range(600):
+        tick = policy.tick(k * 0.02, swing)
+        actions.append(tick.setpoint.acceleration)
+        if knocked_at is None and k > 0 and not on_the_grid(actions[-1]):
+            knocked_at = k + 10  # ten ticks into the settle
+        swing = policy.model_swing(swing, tick.setpoint.acceleration)
+        if k == knocked_at:
+            swing = swing + np.array([0.0, 0.0, 0.0, 0.6])
+        if tick.arrived and knocked_at is not None and k > knocked_at:
+            break
+    assert knocked_at is not None and on_the_grid(actions[knocked_at + 1])
+    assert any(not on_the_grid(a) for a in actions[knocked_at + 2:]), 'a second settle'
+    assert tick.arrived and np.linalg.norm(tick.setpoint.position - goal) < 0.01

@@ -136,9 +136,9 @@ class ClosedLoopPolicy:
     def _settle_action(self, now: float, state: np.ndarray) -> np.ndarray | None:
         """The terminal settle's action at ``now`` [s], or None where the greedy action
         applies. The settle starts where the planner finds the state near the goal and runs
-        on its own clock; once it has ended, the greedy law goes on at the goal until the
-        state leaves the near region (a knock), after which the next approach settles
-        again."""
+        on its own clock; a knock that puts the rest of it out of reach ends it (the greedy
+        law again, until near). Once it has ended, the greedy law goes on at the goal until
+        the state leaves the near region, after which the next approach settles again."""
         planner = self.planner
         if planner.settle is None:
             return None
@@ -155,6 +155,9 @@ class ClosedLoopPolicy:
         if k >= len(gains):
             self._settle_t0, self._settled = None, True
             return None
+        if k > 0 and not planner.settle_goes_on(state, k):
+            self._settle_t0 = None  # knocked off its course: greedy until near again
+            return self._settle_action(now, state)
         return settle_action(gains, k, state)
 
     def model_swing(self, swing: np.ndarray, action: np.ndarray) -> np.ndarray:

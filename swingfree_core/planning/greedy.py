@@ -185,6 +185,11 @@ class GreedyPlanner:
         return self.settle is not None and self.settle.near_one(
             state, self.settle_response(), self.max_swing_deg)
 
+    def settle_goes_on(self, state, k: int) -> bool:
+        """Whether a settle under way goes on at its step ``k`` from this state."""
+        return self.settle is not None and self.settle.continues(
+            state, k, self.settle_response(), self.max_swing_deg)
+
     def _next_swing2(self, c, B, idx) -> float:
         """Squared predicted swing amplitude [rad^2] of the next state ``c + B a`` for the
         grid action ``idx`` (:func:`.arrival.swing_amplitude_sq`)."""
@@ -298,6 +303,8 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     reached = arrival.arrived_one(state)
     settling: int | None = None  # steps into the terminal settle
     while not reached and len(actions) < max_steps:
+        if settling is not None and not planner.settle_goes_on(state, settling):
+            settling = None  # knocked off its course: the greedy law again, until near
         if settling is None and planner.near_goal(state):
             settling = 0
         if settling is not None:

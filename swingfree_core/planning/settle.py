@@ -21,6 +21,7 @@ amplitude within the swing budget, so the budget holds through the settle on tha
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -90,19 +91,20 @@ SETTLE_COST = DPCost(w_swing=5000.0, w_rate=500.0, w_terminal=1e7)
 @dataclass(frozen=True)
 class SettleResponse:
     """The settle's LQR and its response on the linearized planning model, where it is
-    linear in the state it starts from, ``x_0``.
+    linear in the state its remaining steps start from.
 
     Attributes
     ----------
     gains : (steps, 3, 10) ``a_k = -K_k x_k``
-    action_map : (steps, 3, 10) ``a_k = G_k x_0`` (unclipped)
-    swing_map : (steps, 4, 10) the swing ``(eta, eta_dot / omega)`` after each step,
-        ``S_k x_0``, whose norm is the free-pendulum amplitude [rad]
+    action_tails : for each step ``k``, (steps - k, 3, 10): the actions ``a_j = G_kj x_k``
+        of steps ``j >= k`` (unclipped)
+    swing_tails : for each ``k``, (steps - k, 4, 10): the swing ``(eta, eta_dot / omega)``
+        after each of those steps, whose norm is the free-pendulum amplitude [rad]
     """
 
     gains: np.ndarray
-    action_map: np.ndarray
-    swing_map: np.ndarray
+    action_tails: tuple
+    swing_tails: tuple
 
     @classmethod
     def of(cls, duration: float, model: PaperModel, cost: DPCost = DPCost()
@@ -111,20 +113,30 @@ class SettleResponse:
         gains = lqr_gains(duration, model, cost)
         omega = math.sqrt(model.load.gravity / model.load.cable_length)
         scale = np.diag([1.0, 1.0, 1.0 / omega, 1.0 / omega])
-        phi = np.eye(10)
-        actions, swings = [], []
-        for K in gains:
-            actions.append(-K @ phi)
-            phi = (A - B @ K) @ phi
-            swings.append(scale @ phi[6:10])
-        return cls(gains, np.array(actions), np.array(swings))
+        closed = [A - B @ K for K in gains]
+        action_tails, swing_tails = [], []
+        for k in range(len(gains)):
+            phi = np.eye(10)
+            actions, swings = [], []
+            for j in range(k, len(gains)):
+                actions.append(-gains[j] @ phi)
+                phi = closed[j] @ phi
+                swings.append(scale @ phi[6:10])
+            action_tails.append(np.array(actions))
+            swing_tails.append(np.array(swings))
+        return cls(gains, tuple(action_tails), tuple(swing_tails))
 
-    def peaks(self, state) -> tuple[float, float]:
+    def swing_peak(self, state, k: int = 0) -> float:
+        """Largest swing amplitude [rad] of the settle from ``state`` at its step ``k`` on."""
+        return float(np.max(np.linalg.norm(self.swing_tails[k] @ np.asarray(state, float),
+                                           axis=1)))
+
+    def peaks(self, state, k: int = 0) -> tuple[float, float]:
         """Largest action component [m/s^2] and largest swing amplitude [rad] of the settle
-        from ``state`` (10,), on the linearized planning model."""
+        from ``state`` (10,) at its step ``k`` on, on the linearized planning model."""
         x = np.asarray(state, float)
-        return (float(np.max(np.abs(self.action_map @ x))),
-                float(np.max(np.linalg.norm(self.swing_map @ x, axis=1))))
+        return (float(np.max(np.abs(self.action_tails[k] @ x))),
+                float(np.max(np.linalg.norm(self.swing_tails[k] @ x, axis=1))))
 
 
 @dataclass(frozen=True)
@@ -147,8 +159,9 @@ class TerminalSettle:
     cost: DPCost = SETTLE_COST
 
     def response(self, model: PaperModel) -> SettleResponse:
-        """The settle's LQR and its response for the planning model."""
-        return SettleResponse.of(self.duration_s, model, self.cost)
+        """The settle's LQR and its response for the planning model (computed once per
+        duration, load, step and cost: about 10 ms)."""
+        return _response(self.duration_s, model.load, model.tau, self.cost)
 
     def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
         """Whether the settle takes over at ``state`` (10 floats); ``max_swing_deg`` > 0 is
@@ -160,6 +173,25 @@ class TerminalSettle:
         peak_action, peak_swing = response.peaks(state)
         swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
         return peak_action <= ACTION_LIMIT_M_S2 and peak_swing <= math.radians(swing)
+
+    def continues(self, state, k: int, response: SettleResponse,
+                  max_swing_deg: float = 0.0) -> bool:
+        """Whether the settle goes on at its step ``k`` from ``state``: the rest of it, as
+        predicted from there, swings at most 1 deg beyond the swing cap. Off the planning
+        model the prediction drifts a little, hence the margin; a knock breaks it, and the
+        greedy law takes over again (under the budget) until the state is near once more.
+
+        The actions are not checked here: near the settle's end its gains are large, so a
+        small tracking error (the MuJoCo plant's cascade) predicts large actions, and
+        ending the settle on that made it restart over and over (5 deg of residual swing).
+        """
+        swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
+        return response.swing_peak(state, k) <= math.radians(swing + 1.0)
+
+
+@functools.lru_cache(maxsize=16)
+def _response(duration: float, load, tau: float, cost: DPCost) -> SettleResponse:
+    return SettleResponse.of(duration, PaperModel(load, tau), cost)
 
 
 def settle_action(gains: np.ndarray, k: int, state) -> np.ndarray:
