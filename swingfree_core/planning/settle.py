@@ -135,8 +135,7 @@ class SettleResponse:
         """Largest action component [m/s^2] and largest swing amplitude [rad] of the settle
         from ``state`` (10,) at its step ``k`` on, on the linearized planning model."""
         x = np.asarray(state, float)
-        return (float(np.max(np.abs(self.action_tails[k] @ x))),
-                float(np.max(np.linalg.norm(self.swing_tails[k] @ x, axis=1))))
+        return float(np.max(np.abs(self.action_tails[k] @ x))), self.swing_peak(x, k)
 
 
 @dataclass(frozen=True)
