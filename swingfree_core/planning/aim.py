@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arrival import swing_amplitude_sq
+from .arrival import swing_amplitude_sq, swing_amplitude_sq_one
 
 __all__ = ['GoalAim', 'BRAKING_HORIZON_M', 'within_goal_horizon']
 
@@ -71,8 +71,7 @@ class GoalAim:
         h = self.horizon_m
         if self.braking_m is not None:
             h = min(h, math.sqrt(self.braking_m * d))
-            amp2 = (state[6] * state[6] + state[7] * state[7]
-                    + (state[8] * state[8] + state[9] * state[9]) / self.omega2)
+            amp2 = swing_amplitude_sq_one(state[6:10], self.omega2)
             if amp2 > self.budget2:
                 h *= self.budget2 / amp2
         if d <= h:

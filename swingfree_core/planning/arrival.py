@@ -18,7 +18,7 @@ from ..defaults import (
 )
 from ..dynamics.state import ETA, ETA_DOT, LoadParams, P, V
 
-__all__ = ['ArrivalRule', 'swing_amplitude_sq']
+__all__ = ['ArrivalRule', 'swing_amplitude_sq', 'swing_amplitude_sq_one']
 
 
 def swing_amplitude_sq(states: np.ndarray, omega2: float) -> np.ndarray:
@@ -26,6 +26,13 @@ def swing_amplitude_sq(states: np.ndarray, omega2: float) -> np.ndarray:
     shape (...,), of states (..., 10); ``omega2 = g / L`` [1/s^2]."""
     s = np.asarray(states, float)
     return np.sum(s[..., ETA] ** 2, axis=-1) + np.sum(s[..., ETA_DOT] ** 2, axis=-1) / omega2
+
+
+def swing_amplitude_sq_one(swing, omega2: float) -> float:
+    """:func:`swing_amplitude_sq` of one swing ``(phi, theta, phi_dot, theta_dot)`` [rad,
+    rad/s] given as four floats (a state's ``[6:10]``)."""
+    phi, theta, phi_dot, theta_dot = swing
+    return phi * phi + theta * theta + (phi_dot * phi_dot + theta_dot * theta_dot) / omega2
 
 
 @dataclass(frozen=True)

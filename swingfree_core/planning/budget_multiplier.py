@@ -39,6 +39,11 @@ def swing_quadratic(K, k, k0, x, y, z) -> float:
                      + k[0] * x + k[1] * y + k[2] * z) + k0)
 
 
+def _lambda_scale(Qu, K) -> float:
+    """``trace Qu / trace K``: the multiplier at which the two quadratics weigh alike."""
+    return (Qu[0][0] + Qu[1][1] + Qu[2][2]) / (K[0][0] + K[1][1] + K[2][2])
+
+
 def _lagrangian_point(Qu, u, K, k, lam, fixed=None):
     """The real minimizer of ``q + lam C``, ``(Qu + lam K) p = Qu u - lam k``, with the axes
     in ``fixed`` (axis: value) held at their values. Returns the system's matrix (fixed rows
@@ -134,7 +139,7 @@ def _multiplier_on_face(Qu, u, K, k, k0, b2, fixed, lam_hint):
     M, p = _lagrangian_point(Qu, u, K, k, 0.0, fixed)
     if swing_quadratic(K, k, k0, *p) <= b2:
         return 0.0, p
-    scale = (Qu[0][0] + Qu[1][1] + Qu[2][2]) / (K[0][0] + K[1][1] + K[2][2])
+    scale = _lambda_scale(Qu, K)
     lam = lam_hint if lam_hint and lam_hint < _LAMBDA_LIMIT * scale else scale
     lo, hi = 0.0, math.inf
     point = None
@@ -178,7 +183,7 @@ def grid_multiplier(Qu, u, K, k, k0, b2, counts, lam_hint, steps: int = 5):
     """``(lam, points)``: a multiplier and the grid minimizers of ``q + lam C`` met on the
     way (feasible ones tighten the bound). Geometric bisection between a ``lam`` whose grid
     minimizer breaks the budget and one whose minimizer keeps it."""
-    scale = (Qu[0][0] + Qu[1][1] + Qu[2][2]) / (K[0][0] + K[1][1] + K[2][2])
+    scale = _lambda_scale(Qu, K)
     lam = lam_hint if lam_hint else scale
     points = []
 

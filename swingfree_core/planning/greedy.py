@@ -28,7 +28,7 @@ from .actions import ActionGrid
 from .aim import GoalAim
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
-from .arrival import ArrivalRule, swing_amplitude_sq
+from .arrival import ArrivalRule, swing_amplitude_sq, swing_amplitude_sq_one
 from .coupled_value import CoupledValue
 from .settle import SettleResponse, TerminalSettle, settle_action
 from .swing_budget import (
@@ -196,8 +196,9 @@ class GreedyPlanner:
         step, lower = self.grid.step, self._lower
         a0, a1, a2 = (lower[0] + step * idx[0], lower[1] + step * idx[1],
                       lower[2] + step * idx[2])
-        e = [c[j] + B[j][0] * a0 + B[j][1] * a1 + B[j][2] * a2 for j in SWING_ROWS]
-        return e[0] * e[0] + e[1] * e[1] + (e[2] * e[2] + e[3] * e[3]) / self._omega2
+        return swing_amplitude_sq_one(
+            [c[j] + B[j][0] * a0 + B[j][1] * a1 + B[j][2] * a2 for j in SWING_ROWS],
+            self._omega2)
 
     def aimed_states(self, states: np.ndarray) -> np.ndarray:
         """States (N, 10) with the goal moved to where the planner aims (:mod:`.aim`)."""

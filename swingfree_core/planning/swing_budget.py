@@ -46,7 +46,7 @@ import math
 import numpy as np
 
 from .argmax_scalar import _q, _solve3, exact_grid_argmax_one, quadratic_from_affine
-from .arrival import swing_amplitude_sq
+from .arrival import swing_amplitude_sq, swing_amplitude_sq_one
 from .budget_multiplier import continuous_multiplier, grid_multiplier
 from .budget_multiplier import swing_quadratic as _c
 from .quadric_ranges import quadratic_interval, x_range, y_range
@@ -301,9 +301,7 @@ def effective_budget2(state, budget2: float, omega2: float) -> float:
     at a pendulum's turning point one step's action barely changes its amplitude, and the
     value, held to the boundary, trades the goal for it (``docs/method.md``).
     """
-    now = (state[6] * state[6] + state[7] * state[7]
-           + (state[8] * state[8] + state[9] * state[9]) / omega2)
-    return max(budget2, float(now))
+    return max(budget2, float(swing_amplitude_sq_one(state[6:10], omega2)))
 
 
 def brute_force_budget_argmax(value, grid, model, state, max_swing_rad: float,
