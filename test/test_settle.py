@@ -16,7 +16,7 @@ from swingfree_core.flight.plan import plan_flight
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
-from swingfree_core.planning.settle import TerminalSettle, settle_action
+from swingfree_core.planning.settle import SETTLE_COST, TerminalSettle, lqr_gains, settle_action
 from swingfree_core.resources import params_dir
 
 COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
@@ -25,7 +25,7 @@ OMEGA2 = 9.81 / 0.62
 
 
 def coupled(budget=8.0, settle=1.2):
-    return GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0, settle_s=settle)
+    return GreedyPlanner(COUPLED, max_swing_deg=budget, settle_s=settle)
 
 
 def fly(planner, simulator, start, swing=(0.0, 0.0)):
@@ -83,17 +83,46 @@ def test_the_settles_predicted_peaks_are_the_linear_models_response():
 def test_it_hands_over_only_where_the_settle_is_within_the_limits():
     planner = coupled(budget=8.0)
     assert planner.near_goal(make_state((0.03, -0.02, 0.01)))
-    assert not planner.near_goal(make_state((0.4, 0.0, 0.0))), 'beyond the radius'
-    assert not planner.near_goal(make_state((0.0, 0.0, 0.0), velocity=(1.2, 0, 0)))
-    # Inside radius and speed, but stopping it in 1 s needs more than 3 m/s^2.
-    fast = make_state((0.28, 0.0, 0.0), velocity=(0.95, 0.0, 0.0))
-    assert planner.settle_response().peaks(fast)[0] > 3.0 and not planner.near_goal(fast)
+    assert not planner.near_goal(make_state((1.8, 0.0, 0.0))), 'beyond the radius'
+    assert not planner.near_goal(make_state((0.0, 0.0, 0.0), velocity=(3.1, 0, 0)))
+    # Inside radius and speed, but stopping it needs more than 3 m/s^2 even in 3.2 s.
+    response = planner.settle_response()
+    fast = make_state((1.2, 0.0, 0.0), velocity=(2.9, 0.0, 0.0))
+    assert response.peaks(fast, 0)[0] > 3.0 and not planner.near_goal(fast)
     # Inside, but the settle would swing the load beyond a tight budget.
     swinging = make_state((0.01, 0.0, 0.0), swing=(0.0, math.radians(0.3)))
     assert coupled(budget=8.0).near_goal(swinging)
-    assert math.degrees(coupled().settle_response().peaks(swinging)[1]) > 0.4
-    assert not coupled(budget=0.4).near_goal(swinging)
+    assert math.degrees(response.peaks(swinging, planner.settle_start(swinging))[1]) > 0.4
+    assert not coupled(budget=0.25).near_goal(swinging)
+    assert not planner.near_goal(make_state((1.5, 0.0, 0.0))), 'more than its longest settle'
     assert not GreedyPlanner(PAPER).near_goal(make_state((0.0, 0.0, 0.0)))
+
+
+@pytest.mark.parametrize('position, velocity, duration', [
+    ((0.02, 0.0, 0.0), (0.0, 0.0, 0.0), 1.2), ((-0.3, 0.2, 0.1), (0.3, -0.2, 0.0), 2.0),
+    ((0.5, 0.5, 0.5), (0.0, 0.0, 0.0), 3.2)])
+def test_the_settle_is_the_shortest_of_its_durations_within_the_limits(position, velocity,
+                                                                     duration):
+    """Each settle is the last steps of the longest one; it starts at the step whose rest is
+    the shortest duration (settle_s, then 0.4 s more each time) within the action limits and
+    the budget, as the linear model predicts them."""
+    planner = coupled(budget=8.0)
+    response = planner.settle_response()
+    steps = len(response.gains)
+    assert steps == round((1.2 + 2.0) / 0.02)
+    state = make_state(position, velocity=velocity)
+    start = planner.settle_start(state)
+    assert start == steps - round(duration / 0.02)
+
+    def within(k):
+        peak_action, peak_swing = response.peaks(state, k)
+        return peak_action <= 3.0 and math.degrees(peak_swing) <= 8.0
+
+    assert within(start)
+    assert not any(within(k) for k in range(start + 20, steps - 59, 20))
+    # The tail of the longest settle is the shorter settle itself.
+    np.testing.assert_allclose(response.gains[start:], lqr_gains(
+        (steps - start) * 0.02, PaperModel(), SETTLE_COST), rtol=1e-9, atol=1e-12)
 
 
 def on_the_grid(action) -> bool:

@@ -9,6 +9,7 @@ import pytest
 from swingfree_core.dynamics.models import PaperModel, PendulumModel
 from swingfree_core.errors import ConfigError
 from swingfree_core.planning.actions import ActionGrid
+from swingfree_core.planning.aim import GoalAim
 from swingfree_core.planning.argmax_scalar import quadratic_from_affine
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
@@ -86,11 +87,13 @@ def test_budgeted_plans_are_exact_where_the_box_binds(start, budget):
     """Along whole plans the warm-started solver meets grid bounds (far goals ask for more
     than 3 m/s^2 on some axis) and a budget that binds step after step: every binding step
     sampled is checked against the brute force on the fine grid."""
-    planner = GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0)
+    planner, replay = (GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0)
+                       for _ in range(2))
+    for p in (planner, replay):  # the governor keeps plans off the budget: aim without it
+        p.aim = GoalAim.of(6.0, budget)
     state = np.zeros(10)
     state[:3] = start
     states, _ = rollout(planner, MODEL, state[None]).trajectory(0)
-    replay = GreedyPlanner(COUPLED, max_swing_deg=budget, goal_horizon_m=6.0)
     free = GreedyPlanner(COUPLED, goal_horizon_m=6.0)
     binding = [n for n, s in enumerate(states[:-1])
                if amplitude_deg(MODEL.step(s, free.grid.values(free.action_index_one(s))))

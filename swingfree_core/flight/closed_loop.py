@@ -93,6 +93,7 @@ class ClosedLoopPolicy:
         self.feedback_gain = float(feedback_gain)
         self.used_swing: np.ndarray | None = None  # what the policy used at the last tick
         self._settle_t0: float | None = None  # when the terminal settle in progress began
+        self._settle_k0 = 0  # and at which step of the planner's longest settle
         self._settled = False  # a settle has ended and the state has stayed near since
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
@@ -143,19 +144,19 @@ class ClosedLoopPolicy:
         if planner.settle is None:
             return None
         if self._settle_t0 is None:
-            near = planner.near_goal(state)
-            if self._settled and near:
+            start = planner.settle_start(state)
+            if self._settled and start is not None:
                 return None
             self._settled = False
-            if not near:
+            if start is None:
                 return None
-            self._settle_t0 = now
+            self._settle_t0, self._settle_k0 = now, start
         gains = planner.settle_response().gains
-        k = int(round((now - self._settle_t0) / self.tau))
+        k = self._settle_k0 + int(round((now - self._settle_t0) / self.tau))
         if k >= len(gains):
             self._settle_t0, self._settled = None, True
             return None
-        if k > 0 and not planner.settle_goes_on(state, k):
+        if k > self._settle_k0 and not planner.settle_goes_on(state, k):
             self._settle_t0 = None  # knocked off its course: greedy until near again
             return self._settle_action(now, state)
         return settle_action(gains, k, state)

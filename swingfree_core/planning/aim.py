@@ -5,14 +5,16 @@ more than the actions (or the swing budget) can brake from in time, and the plan
 Aiming at a point on the way, no further than a horizon, keeps the speed to what the value
 asks at that distance (``goal_horizon``).
 
-Under a swing budget ``b`` the braking acceleration is about ``g tan(b)``: a speed ``v``
-needs ``v^2 / (2 g tan b)`` to stop, and the speed the value asks grows with how far ahead it
-aims. So at a distance ``d`` the planner aims at most ``sqrt(BRAKING_HORIZON_M tan(b) d)``
-ahead: far from the goal as far as the goal horizon, near it no faster than the budget can
-brake from. A plan that comes in too fast overshoots, and the budget-limited pull toward the
-goal then orbits it instead of arriving (``bench/budget_robustness.py``). While the swing is
-beyond the budget (amplitude ``A > b``) the budget leaves still less to brake with, and the
-horizon shrinks by ``(b / A)^2``.
+Under a swing budget ``b`` two more limits hold the aim closer:
+
+* the *reference governor* (:mod:`.governor`): the aim is no further than the closed loop,
+  as the linearized planning model predicts it, can head for over the next second without
+  swinging beyond the budget;
+* the *braking horizon*: at a distance ``d`` the plan aims at most
+  ``sqrt(BRAKING_HORIZON_M tan(b) d)`` ahead. The budget's braking acceleration is about
+  ``g tan(b)``, and a speed ``v`` needs ``v^2 / (2 g tan b)`` to stop; without this limit a
+  governed plan comes in too fast to stop, and in noise (5% on every state component) 21 of
+  100 trials from (-20,-20,15) arrived, against 97 with it (``bench/governor_sweep.py``).
 
 States are relative to the goal (:mod:`..dynamics.state`); metres, radians.
 """
@@ -24,13 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .arrival import swing_amplitude_sq, swing_amplitude_sq_one
+from .governor import ReferenceGovernor
 
 __all__ = ['GoalAim', 'BRAKING_HORIZON_M', 'within_goal_horizon']
 
 #: With a swing budget ``b``, plans aim at most ``sqrt(BRAKING_HORIZON_M tan(b) d)`` ahead at
-#: a distance ``d`` [m] from the goal; ``bench/budget_robustness.py`` measures the choice.
-BRAKING_HORIZON_M = 10.0
+#: a distance ``d`` [m] from the goal; ``bench/governor_sweep.py`` measures the choice (10, 14
+#: and 20 m: 94, 97 and 82 of 100 noisy trials from (-20,-20,15); 10 m 0.44 s slower from
+#: (-2,-2,1)).
+BRAKING_HORIZON_M = 14.0
 
 
 @dataclass(frozen=True)
@@ -39,25 +43,24 @@ class GoalAim:
 
     horizon_m : the goal horizon [m]; inf: none
     braking_m : ``BRAKING_HORIZON_M tan(budget)`` [m]; None without a budget
-    budget2 : the squared budget [rad^2], with ``braking_m``
-    omega2 : ``g / L`` of the planning model [1/s^2]
+    governor : the reference governor of the budget, or None
     """
 
     horizon_m: float = math.inf
     braking_m: float | None = None
-    budget2: float = 0.0
-    omega2: float = 1.0
+    governor: ReferenceGovernor | None = None
 
     @classmethod
-    def of(cls, goal_horizon_m: float, max_swing_deg: float, omega2: float,
+    def of(cls, goal_horizon_m: float, max_swing_deg: float,
+           governor: ReferenceGovernor | None = None,
            braking_horizon_m: float = BRAKING_HORIZON_M) -> 'GoalAim':
-        """The aim of a planner with this goal horizon [m] (0: none) and budget [deg]
-        (0: none)."""
+        """The aim of a planner with this goal horizon [m] (0: none), budget [deg] (0: none)
+        and the budget's governor (None: none)."""
         horizon = goal_horizon_m if goal_horizon_m > 0.0 else math.inf
         if max_swing_deg <= 0.0:
-            return cls(horizon, None, 0.0, omega2)
-        b = math.radians(max_swing_deg)
-        return cls(horizon, braking_horizon_m * math.tan(b), b * b, omega2)
+            return cls(horizon)
+        return cls(horizon, braking_horizon_m * math.tan(math.radians(max_swing_deg)),
+                   governor)
 
     @property
     def at_goal(self) -> bool:
@@ -71,9 +74,8 @@ class GoalAim:
         h = self.horizon_m
         if self.braking_m is not None:
             h = min(h, math.sqrt(self.braking_m * d))
-            amp2 = swing_amplitude_sq_one(state[6:10], self.omega2)
-            if amp2 > self.budget2:
-                h *= self.budget2 / amp2
+        if self.governor is not None and d > 0.0:
+            h = d * self.governor.fraction_one(state, min(1.0, h / d))
         if d <= h:
             return None
         f = h / d - 1.0
@@ -84,14 +86,18 @@ class GoalAim:
         arithmetic); the states themselves where the plan aims at the goal."""
         if self.at_goal:
             return states
+        if self.governor is not None:
+            out = np.array(states, float)
+            for row in out:
+                shift = self.shift_one(row)
+                if shift is not None:
+                    row[:3] += shift
+            return out
         horizon = np.full(len(states), self.horizon_m)
         if self.braking_m is not None:
             p = states[:, :3]
             d = np.sqrt(p[:, 0] * p[:, 0] + p[:, 1] * p[:, 1] + p[:, 2] * p[:, 2])
             horizon = np.minimum(horizon, np.sqrt(self.braking_m * d))
-            amp2 = swing_amplitude_sq(states, self.omega2)
-            horizon = np.where(amp2 > self.budget2,
-                               horizon * self.budget2 / np.maximum(amp2, 1e-300), horizon)
         return within_goal_horizon(states, horizon)
 
 

@@ -30,6 +30,7 @@ from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule, swing_amplitude_sq, swing_amplitude_sq_one
 from .coupled_value import CoupledValue
+from .governor import ReferenceGovernor
 from .settle import SettleResponse, TerminalSettle, settle_action
 from .swing_budget import (
     SWING_ROWS,
@@ -58,7 +59,8 @@ class GreedyPlanner:
     max_swing_deg : swing budget [deg]: every action keeps the predicted swing of the next
         state within it while some action can (:mod:`.swing_budget`); 0: none
     goal_horizon_m : aim at most this far [m] along the line to the goal; 0: at the goal (with
-        a budget the planner also aims no further than the budget can brake from, :mod:`.aim`)
+        a budget the budget's reference governor and braking horizon also hold the aim
+        closer, :mod:`.aim`, :mod:`.governor`)
     settle_s : near the goal, a finite-horizon LQR of this duration [s] flies the last
         stretch to rest (:mod:`.settle`; in :func:`rollout` and the closed loop); 0: none
     """
@@ -90,9 +92,11 @@ class GreedyPlanner:
         load = getattr(self.model, 'load', None)
         # omega^2 = g / L of the planning model's pendulum [1/s^2] (the budget's amplitude).
         self._omega2: float = load.gravity / load.cable_length if load is not None else 1.0
-        #: Where plans aim: the goal, or a point on the way (goal and braking horizons).
-        self.aim = GoalAim.of(self.goal_horizon_m, self.max_swing_deg, self._omega2)
         self._terms = None if isinstance(value, PsiBatch) else value.weight_terms
+        #: Where plans aim: the goal, or a point on the way (goal horizon, budget governor);
+        #: with a :class:`PsiBatch`, each psi has its own (:meth:`_aim_of`).
+        self.aim = self._aim_of(self._terms)
+        self._aims: dict[tuple, GoalAim] = {}
         self._lower = grid.lower.tolist()
         self._counts = [int(n) for n in grid.counts]
         #: Steps planned so far on which no action could keep the budget (the fallback ran).
@@ -102,6 +106,21 @@ class GreedyPlanner:
         self.settle = TerminalSettle(float(settle_s)) if settle_s > 0.0 else None
         self._settle_response: SettleResponse | None = None
         self._warm: tuple | None = None
+
+    def _aim_of(self, terms) -> GoalAim:
+        """The aim of a planner whose value has these weight terms (None: no governor)."""
+        governor = None
+        if self._budget2 is not None and terms is not None and \
+                isinstance(self.model, PaperModel):
+            governor = ReferenceGovernor(terms, self.model, self.max_swing_deg)
+        return GoalAim.of(self.goal_horizon_m, self.max_swing_deg, governor)
+
+    def _row_aim(self, psi: np.ndarray) -> GoalAim:
+        """The aim for one psi of a :class:`PsiBatch`, built once."""
+        key = tuple(psi.tolist())
+        if key not in self._aims:
+            self._aims[key] = self._aim_of(ValueFunction(psi).weight_terms)
+        return self._aims[key]
 
     @property
     def batched(self) -> bool:
@@ -115,21 +134,28 @@ class GreedyPlanner:
         """
         states = np.atleast_2d(states)
         value = self.value
+        aims = None
         if isinstance(value, PsiBatch):
             value = value.take(np.arange(len(states)) if rows is None else rows)
+            if self._budget2 is not None:
+                aims = [self._row_aim(psi) for psi in value.psi]
         elif self.method == 'exact' and len(states) == 1 and hasattr(self.model, 'affine_one'):
             return self.grid.values(np.array([self.action_index_one(states[0])]))
-        aimed = self.aimed_states(states)
+        if aims is None:
+            aimed = self.aimed_states(states)
+        else:
+            aimed = np.concatenate([aim.aimed(s[None]) for aim, s in zip(aims, states)])
         solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
         idx = solve(value, self.grid, self.model, aimed)
         if self._budget2 is not None:
-            idx = self._within_budget(value, states, aimed, idx)
+            idx = self._within_budget(value, states, aimed, idx, aims)
         return self.grid.values(idx)
 
     def _within_budget(self, value, states: np.ndarray, aimed: np.ndarray,
-                       idx: np.ndarray) -> np.ndarray:
+                       idx: np.ndarray, aims: list[GoalAim] | None) -> np.ndarray:
         """Replace the rows whose action breaks the budget by the constrained solution
-        (``aimed``: the states as the planner aims from them, :meth:`aimed_states`)."""
+        (``aimed``: the states as the planner aims from them, :meth:`aimed_states`;
+        ``aims``: each row's aim, None: the planner's)."""
         amp2 = swing_amplitude_sq(self.model.step(aimed, self.grid.values(idx)), self._omega2)
         for n in np.flatnonzero(amp2 > self._budget2):
             one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
@@ -137,7 +163,8 @@ class GreedyPlanner:
                 idx[n] = brute_force_budget_argmax(one, self.grid, self.model, aimed[n],
                                                    math.radians(self.max_swing_deg))[0]
             else:  # it aims from the state itself
-                idx[n] = self._solve_one(states[n], one.weight_terms)[0]
+                aim = self.aim if aims is None else aims[n]
+                idx[n] = self._solve_one(states[n], one.weight_terms, aim)[0]
         return idx
 
     def action_index_one(self, state) -> tuple[int, int, int]:
@@ -146,10 +173,10 @@ class GreedyPlanner:
 
     def _choose_one(self, state):
         """(grid index, c, B) for one state, ``c + B a`` being the planning model's next state."""
-        return self._solve_one(state, self._terms)
+        return self._solve_one(state, self._terms, self.aim)
 
-    def _solve_one(self, state, terms):
-        shift = self.aim.shift_one(state)
+    def _solve_one(self, state, terms, aim: GoalAim):
+        shift = aim.shift_one(state)
         if shift is not None:
             state = [state[0] + shift[0], state[1] + shift[1], state[2] + shift[2]] + \
                 [float(x) for x in state[3:]]
@@ -173,20 +200,28 @@ class GreedyPlanner:
         return idx, c, B
 
     def settle_response(self) -> SettleResponse:
-        """The settle's LQR and its response on the planning model, computed once."""
+        """The longest settle's LQR and its response on the planning model, computed once
+        (every settle is its last steps, :class:`.settle.TerminalSettle`)."""
         if self.settle is None:
             raise ConfigError('this planner has no settle (settle_s is 0)')
         if self._settle_response is None:
             self._settle_response = self.settle.response(self.model)  # type: ignore[arg-type]
         return self._settle_response
 
+    def settle_start(self, state) -> int | None:
+        """The step of :meth:`settle_response` a settle from this state (relative to the
+        goal) starts at, or None where the settle does not take over."""
+        if self.settle is None:
+            return None
+        return self.settle.start_one(state, self.settle_response(), self.max_swing_deg)
+
     def near_goal(self, state) -> bool:
         """Whether the settle takes over at this state (relative to the goal)."""
-        return self.settle is not None and self.settle.near_one(
-            state, self.settle_response(), self.max_swing_deg)
+        return self.settle_start(state) is not None
 
     def settle_goes_on(self, state, k: int) -> bool:
-        """Whether a settle under way goes on at its step ``k`` from this state."""
+        """Whether a settle under way goes on at step ``k`` of :meth:`settle_response` from
+        this state."""
         return self.settle is not None and self.settle.continues(
             state, k, self.settle_response(), self.max_swing_deg)
 
@@ -302,12 +337,12 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     states: list[list[float]] = [state]
     actions: list[list[float]] = []
     reached = arrival.arrived_one(state)
-    settling: int | None = None  # steps into the terminal settle
+    settling: int | None = None  # the terminal settle's step (of the longest settle)
     while not reached and len(actions) < max_steps:
         if settling is not None and not planner.settle_goes_on(state, settling):
             settling = None  # knocked off its course: the greedy law again, until near
-        if settling is None and planner.near_goal(state):
-            settling = 0
+        if settling is None:
+            settling = planner.settle_start(state)
         if settling is not None:
             gains = planner.settle_response().gains
             a = settle_action(gains, settling, state).tolist()

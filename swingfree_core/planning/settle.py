@@ -30,8 +30,8 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
 
-__all__ = ['DPCost', 'SETTLE_COST', 'SettleResponse', 'TerminalSettle', 'linearize',
-           'lqr_gains', 'settle_action']
+__all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'MENU_STEP_S', 'SettleResponse',
+           'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,11 @@ def lqr_gains(duration: float, model: PaperModel | None = None, cost: DPCost = D
 #: baseline's own, the settle swung the load up to the budget from [-1,1]^3 (4.4 deg mean
 #: against the greedy's 3.0; ``docs/method.md``).
 SETTLE_COST = DPCost(w_swing=5000.0, w_rate=500.0, w_terminal=1e7)
+#: How much longer than ``settle_s`` a settle may be [s], and the spacing of the durations
+#: tried [s]: from (-2,-2,1) under 8 deg, settles of 1.2-3.2 s every 0.4 s arrived at 3.84 s,
+#: of 1.2, 2 and 3 s at 4.48 s (``docs/method.md``).
+EXTENSION_S = 2.0
+MENU_STEP_S = 0.4
 
 
 @dataclass(frozen=True)
@@ -142,43 +147,68 @@ class SettleResponse:
 class TerminalSettle:
     """When a plan hands over to the settle, and for how long it lasts.
 
-    Near: within ``radius_m`` [m] of the goal and slower than ``speed_m_s`` [m/s], and the
+    Near: within ``radius_m`` [m] of the goal and slower than ``speed_m_s`` [m/s], and a
     settle from there, as the linearized planning model predicts it, stays within the action
     limits and within the swing budget (or ``swing_deg`` [deg] where there is none). The
-    settle then lasts ``duration_s`` [s]. States are relative to the goal
+    settle lasts ``duration_s`` [s] where that one is within them, else the shortest of
+    ``duration_s + j * MENU_STEP_S`` up to ``duration_s + EXTENSION_S`` that is: further out
+    a short settle would need more than the actions or the budget allow, and waiting for the
+    greedy law to come closer is slower. States are relative to the goal
     (:mod:`..dynamics.state`).
+
+    A settle of ``n`` steps is the last ``n`` steps of the longest one (a finite-horizon
+    LQR's gains depend only on the time to go), so one :class:`SettleResponse` serves all:
+    a settle starts at step ``len(gains) - n`` of it.
 
     The defaults come from sweeps (``docs/method.md``, "The terminal settle").
     """
 
     duration_s: float
-    radius_m: float = 0.3
-    speed_m_s: float = 1.0
+    radius_m: float = 1.75
+    speed_m_s: float = 3.0
     swing_deg: float = 10.0
     cost: DPCost = SETTLE_COST
 
-    def response(self, model: PaperModel) -> SettleResponse:
-        """The settle's LQR and its response for the planning model (computed once per
-        duration, load, step and cost: about 10 ms)."""
-        return _response(self.duration_s, model.load, model.tau, self.cost)
+    @property
+    def longest_s(self) -> float:
+        """The longest settle [s]."""
+        return self.duration_s + EXTENSION_S
 
-    def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
-        """Whether the settle takes over at ``state`` (10 floats); ``max_swing_deg`` > 0 is
-        the swing budget [deg]."""
+    def response(self, model: PaperModel) -> SettleResponse:
+        """The longest settle's LQR and its response for the planning model (computed once
+        per duration, load, step and cost: about 0.1 s)."""
+        return _response(self.longest_s, model.load, model.tau, self.cost)
+
+    def start_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0
+                  ) -> int | None:
+        """The step of ``response`` a settle from ``state`` (10 floats) starts at (the
+        shortest settle within the limits), or None where none hands over; ``max_swing_deg``
+        > 0 is the swing budget [deg]."""
         x, y, z, vx, vy, vz = (float(s) for s in state[:6])
         if (x * x + y * y + z * z > self.radius_m ** 2
                 or vx * vx + vy * vy + vz * vz > self.speed_m_s ** 2):
-            return False
-        peak_action, peak_swing = response.peaks(state)
-        swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
-        return peak_action <= ACTION_LIMIT_M_S2 and peak_swing <= math.radians(swing)
+            return None
+        swing = math.radians(max_swing_deg if max_swing_deg > 0.0 else self.swing_deg)
+        steps = len(response.gains)
+        tau = self.longest_s / steps
+        shortest = int(round(self.duration_s / tau))
+        for n in range(shortest, steps + 1, max(1, int(round(MENU_STEP_S / tau)))):
+            peak_action, peak_swing = response.peaks(state, steps - n)
+            if peak_action <= ACTION_LIMIT_M_S2 and peak_swing <= swing:
+                return steps - n
+        return None
+
+    def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
+        """Whether a settle takes over at ``state`` (:meth:`start_one`)."""
+        return self.start_one(state, response, max_swing_deg) is not None
 
     def continues(self, state, k: int, response: SettleResponse,
                   max_swing_deg: float = 0.0) -> bool:
-        """Whether the settle goes on at its step ``k`` from ``state``: the rest of it, as
-        predicted from there, swings at most 1 deg beyond the swing cap. Off the planning
-        model the prediction drifts a little, hence the margin; a knock breaks it, and the
-        greedy law takes over again (under the budget) until the state is near once more.
+        """Whether the settle goes on at step ``k`` of ``response`` from ``state``: the rest
+        of it, as predicted from there, swings at most 1 deg beyond the swing cap. Off the
+        planning model the prediction drifts a little, hence the margin; a knock breaks it,
+        and the greedy law takes over again (under the budget) until the state is near once
+        more.
 
         The actions are not checked here: near the settle's end its gains are large, so a
         small tracking error (the MuJoCo plant's cascade) predicts large actions, and
@@ -188,7 +218,7 @@ class TerminalSettle:
         return response.swing_peak(state, k) <= math.radians(swing + 1.0)
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=4)
 def _response(duration: float, load, tau: float, cost: DPCost) -> SettleResponse:
     return SettleResponse.of(duration, PaperModel(load, tau), cost)
 

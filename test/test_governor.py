@@ -1,0 +1,116 @@
+"""The budget's reference governor: the aim is the furthest point toward the goal the closed
+loop could stop at within the budget, exactly, as the linearized planning model predicts."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swingfree_core.dynamics.models import PaperModel, PendulumModel
+from swingfree_core.dynamics.state import LoadParams, make_state
+from swingfree_core.planning.arrival import ArrivalRule
+from swingfree_core.planning.governor import (
+    GOVERNED_FRACTION,
+    GOVERNOR_HORIZON_S,
+    ReferenceGovernor,
+)
+from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.settle import linearize
+from swingfree_core.resources import params_dir
+
+COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
+PAPER = load_psi_file(params_dir() / 'psi_3d.yaml')
+
+
+def predicted_peaks(value, model, state, kappa, horizon_s=GOVERNOR_HORIZON_S):
+    """Peak swing amplitude [rad] and action [m/s^2] of the linearized closed loop aimed at
+    ``(1 - kappa) p``, simulated step by step (the governor's prediction, written out)."""
+    A, B = linearize(model)
+    W = np.zeros((10, 10))
+    for i, j, w in value.weight_terms:
+        W[i, j] += w
+    K = np.linalg.solve(B.T @ W @ B, B.T @ W @ A)
+    aim = np.zeros(10)
+    aim[:3] = (1.0 - kappa) * np.asarray(state[:3])
+    omega2 = model.load.gravity / model.load.cable_length
+    x, swing, action = np.asarray(state, float), 0.0, 0.0
+    for _ in range(int(round(horizon_s / model.tau))):
+        a = -K @ (x - aim)
+        action = max(action, float(np.abs(a).max()))
+        x = A @ x + B @ a
+        swing = max(swing, math.sqrt(x[6] ** 2 + x[7] ** 2 + (x[8] ** 2 + x[9] ** 2) / omega2))
+    return swing, action
+
+
+def plan_states(value, budget, start, swing):
+    """Every other state of a governed plan on the paper model."""
+    planner = GreedyPlanner(value, max_swing_deg=budget)
+    states, _ = rollout(planner, PaperModel(), make_state(start, swing=swing)[None]).trajectory(0)
+    return states[::2]
+
+
+@pytest.mark.parametrize('value', [COUPLED, PAPER], ids=['coupled', 'paper'])
+@pytest.mark.parametrize('budget, start, swing', [(5.0, (-3.0, 2.0, 1.0), (0.15, -0.1)),
+                                                  (15.0, (-20, -20, 15), (0.0, 0.0))])
+def test_the_aim_is_the_furthest_within_the_budget_and_the_limits(value, budget, start, swing):
+    """Where some aim keeps the predicted swing within the governed share of the budget and
+    the predicted actions within their limits, the aim is the furthest such (a little
+    further breaks one of them); where none does, it is the one of least predicted swing
+    among the fallback's evenly spaced points. Checked against the closed loop simulated
+    step by step, along whole plans (one from a knocked start), which meet both cases."""
+    model = PaperModel()
+    governor = ReferenceGovernor(value.weight_terms, model, budget)
+    level = GOVERNED_FRACTION * math.radians(budget)
+    furthest = fallback = 0
+    for state in plan_states(value, budget, start, swing):
+        kappa = governor.fraction_one(state)
+        swing, action = predicted_peaks(value, model, state, kappa)
+        if swing <= level * (1 + 1e-6) and action <= 3.0 + 1e-6:
+            if kappa < 1.0:
+                swing, action = predicted_peaks(value, model, state, kappa + 1e-4)
+                assert swing > level or action > 3.0
+            furthest += 1
+        else:
+            kappas = np.linspace(0.0, 1.0, 17)
+            peaks = [predicted_peaks(value, model, state, k)[0] for k in kappas]
+            assert kappa == kappas[int(np.argmin(peaks))]
+            fallback += 1
+    assert furthest >= 3 and fallback >= 3
+
+
+def test_other_limits_hold_the_aim_closer_and_the_goal_itself_is_aimed_at():
+    governor = ReferenceGovernor(COUPLED.weight_terms, PaperModel(), 10.0)
+    state = make_state((-0.1, 0.05, 0.02))
+    assert governor.fraction_one(state) == 1.0, 'a short step: straight at the goal'
+    assert governor.fraction_one(state, most=0.3) == 0.3
+    assert governor.fraction_one(make_state((0.0, 0.0, 0.0))) == 1.0
+    far = make_state((-20.0, -20.0, 15.0))
+    assert 0.0 < governor.fraction_one(far) < 0.3
+
+
+def test_the_prediction_follows_the_load():
+    """A longer cable swings slower: the same aim is predicted differently."""
+    state = make_state((-6.0, 0.0, 0.0), velocity=(2.0, 0.0, 0.0))
+    short = ReferenceGovernor(COUPLED.weight_terms, PaperModel(), 8.0)
+    long = ReferenceGovernor(COUPLED.weight_terms, PaperModel(LoadParams(cable_length=1.5)),
+                             8.0)
+    assert short.fraction_one(state) != long.fraction_one(state)
+
+
+@pytest.mark.parametrize('start, budget', [((-2, -2, 1), 8.0), ((-20, -20, 15), 15.0),
+                                           ((6, -4, -5), 5.0), ((0.5, 2.5, -1.0), 10.0)])
+def test_governed_plans_arrive_and_rarely_lean_on_the_budget(start, budget):
+    """On its own model a governed plan arrives and never needs the budget's fallback; on the
+    pendulum model it stays within 1.5 deg of the budget (16.46 deg under 15 from
+    (-20,-20,15))."""
+    for model in (PaperModel(), PendulumModel()):
+        planner = GreedyPlanner(COUPLED, max_swing_deg=budget, settle_s=1.2)
+        result = rollout(planner, model, make_state(start)[None])
+        assert result.reached[0]
+        states, _ = result.trajectory(0)
+        amp = np.degrees(ArrivalRule().swing_amplitude(states)).max()
+        if isinstance(model, PaperModel):
+            assert planner.budget_exceeded_steps == 0 and amp <= budget + 1e-6
+        else:
+            assert amp <= budget + 1.5
