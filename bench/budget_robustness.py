@@ -1,13 +1,13 @@
 """Does every budgeted plan arrive? Random starts in [-3,3]^3 with up to 15 deg of swing (a
-knock before the plan), under swing budgets of 5-15 deg, for the coupled planner (6 m goal
-horizon, 1.2 s settle) and the paper preset, at several values of the braking horizon
-``BRAKING_HORIZON_M`` (at a distance d the plan aims at most sqrt(that tan(budget) d)
-ahead, ``swingfree_core/planning/aim.py``); with each, the
+knock before the plan), under swing budgets of 5-15 deg, for the coupled preset (1.2 s
+settle) and the paper preset, both with the budget's reference governor, at several values
+of the braking horizon ``BRAKING_HORIZON_M`` (at a distance d the plan aims at most
+sqrt(that tan(budget) d) ahead, ``swingfree_core/planning/aim.py``); with each, the
 (-20,-20,15) start on the paper model and over noisy trials. Side by side in one run.
 
-    python bench/budget_robustness.py [--starts 40] [--noisy 40] [--factors 0 17 20 22.4]
+    python bench/budget_robustness.py [--starts 40] [--noisy 40] [--factors 0 10 14 20]
 
-A factor of 0 is no braking horizon (only the goal horizon), as before it was introduced.
+A factor of 0 is no braking horizon: the governor alone.
 """
 
 import argparse
@@ -25,7 +25,7 @@ from swingfree_core.planning.aim import GoalAim
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
-VALUES = {'coupled': ('psi_coupled.yaml', 6.0, 1.2), 'paper preset': ('psi_3d.yaml', 0.0, 0.0)}
+VALUES = {'coupled': ('psi_coupled.yaml', 0.0, 1.2), 'paper preset': ('psi_3d.yaml', 0.0, 0.0)}
 BUDGETS = {'coupled': (5.0, 8.0, 10.0, 15.0), 'paper preset': (5.0, 8.0)}
 
 
@@ -33,7 +33,7 @@ def planner(name: str, budget: float, factor: float) -> greedy.GreedyPlanner:
     file, horizon, settle = VALUES[name]
     p = greedy.GreedyPlanner(load_psi_file(PARAMS / file), max_swing_deg=budget,
                              goal_horizon_m=horizon, settle_s=settle)
-    p.aim = GoalAim.of(horizon, budget, p.aim.omega2, factor if factor > 0 else math.inf)
+    p.aim = GoalAim.of(horizon, budget, p.aim.governor, factor if factor > 0 else math.inf)
     return p
 
 
@@ -77,7 +77,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--starts', type=int, default=40)
     ap.add_argument('--noisy', type=int, default=40)
-    ap.add_argument('--factors', type=float, nargs='+', default=[0.0, 6.0, 10.0, 14.0])
+    ap.add_argument('--factors', type=float, nargs='+', default=[0.0, 10.0, 14.0, 20.0])
     args = ap.parse_args()
     jobs = [(name, b, f, args.starts) for f in args.factors for name in VALUES
             for b in BUDGETS[name]]

@@ -22,10 +22,8 @@ PARAMS = Path(__file__).resolve().parents[1] / 'params'
 def planners() -> dict:
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
     return {'paper preset': GreedyPlanner(load_psi_file(PARAMS / 'psi_3d.yaml')),
-            'coupled preset': GreedyPlanner(coupled, max_swing_deg=10.0, goal_horizon_m=6.0,
-                                            settle_s=1.2),
-            'coupled, no settle': GreedyPlanner(coupled, max_swing_deg=10.0,
-                                                goal_horizon_m=6.0)}
+            'coupled preset': GreedyPlanner(coupled, max_swing_deg=10.0, settle_s=1.2),
+            'coupled, no settle': GreedyPlanner(coupled, max_swing_deg=10.0)}
 
 
 def main() -> None:

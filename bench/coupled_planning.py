@@ -5,8 +5,9 @@ preset in the same run.
   preset, the coupled value without a budget, and with budgets of 10 and 6 deg (the coupled
   ones with the preset's 1.2 s settle);
 * one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
-  the per-tick cost of the policy;
-* one plan from (-20,-20,15) with the 15 deg budget, the 6 m goal horizon and the settle.
+  the per-tick cost of the policy, and of it the budget's governor alone;
+* one plan from (-20,-20,15) with the 15 deg budget and the settle, and one that takes all
+  750 steps (15 s): from there under a 4 deg budget, which does not arrive in time.
 
 Medians over repeats [ms, or us per action]; ratios to the paper preset.
 
@@ -28,8 +29,8 @@ from swingfree_core.planning.psi_file import load_psi_file
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0),
          'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2),
-         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 6.0, 1.2),
-         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 6.0, 1.2)}
+         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2),
+         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 0.0, 1.2)}
 
 
 def planner(name: str) -> GreedyPlanner:
@@ -59,20 +60,35 @@ def main() -> None:
             for s in states:
                 p.action_index_one(s)
             tick_us = 1e6 * (time.perf_counter() - t0) / len(states)
-            row = out.setdefault(name, {'plan_ms': [], 'action_us': [], 'steps': len(states) - 1})
+            row = out.setdefault(name, {'plan_ms': [], 'action_us': [], 'steps': len(states) - 1,
+                                        'governor_us': []})
             row['plan_ms'].append(ms)
             row['action_us'].append(tick_us)
-    far_planner = GreedyPlanner(load_psi_file(PARAMS / 'psi_coupled.yaml'), max_swing_deg=15.0,
-                                goal_horizon_m=6.0, settle_s=1.2)
-    far = [plan_ms(far_planner, (-20.0, -20.0, 15.0))[0]
-           for _ in range(max(3, args.repeats // 3))]
+            if p.aim.governor is not None:  # the budget's aim alone, along the same plan
+                t0 = time.perf_counter()
+                for s in states:
+                    p.aim.governor.fraction_one(s)
+                row['governor_us'].append(1e6 * (time.perf_counter() - t0) / len(states))
+    coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
+    far, full = [], []
+    for _ in range(max(3, args.repeats // 3)):
+        far.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=15.0, settle_s=1.2),
+                           (-20.0, -20.0, 15.0))[0])
+        ms, states = plan_ms(GreedyPlanner(coupled, max_swing_deg=4.0, settle_s=1.2),
+                             (-20.0, -20.0, 15.0))
+        full.append((ms, len(states) - 1))
     base = statistics.median(out['paper preset']['plan_ms'])
     summary = {name: {'steps': r['steps'], 'plan_ms': round(statistics.median(r['plan_ms']), 2),
                       'plan_ratio': round(statistics.median(r['plan_ms']) / base, 2),
                       'action_us': round(statistics.median(r['action_us']), 1),
-                      'action_p_max_us': round(max(r['action_us']), 1)}
+                      'action_p_max_us': round(max(r['action_us']), 1),
+                      **({'governor_us': round(statistics.median(r['governor_us']), 1)}
+                         if r['governor_us'] else {})}
                for name, r in out.items()}
     summary['coupled, 15 deg, from (-20,-20,15)'] = {'plan_ms': round(statistics.median(far), 1)}
+    summary['coupled, 4 deg, from (-20,-20,15)'] = {
+        'steps': full[0][1], 'plan_ms': round(statistics.median(m for m, _ in full), 1),
+        'us_per_step': round(1e3 * statistics.median(m / n for m, n in full), 1)}
     print(json.dumps(summary, indent=1))
 
 

@@ -1,5 +1,5 @@
-"""From (-20,-20,15): the coupled planner with its 15 deg budget, 6 m goal horizon and 1.2 s
-settle against the paper preset, over noisy-simulator trials (each its own noise seed), and
+"""From (-20,-20,15): the coupled planner with a 15 deg budget and its 1.2 s settle against
+the paper preset, over noisy-simulator trials (each its own noise seed), and
 once on the paper and pendulum models. Reached share, arrival time and max swing.
 
     python bench/far_start_noisy.py [--trials 100]
@@ -33,8 +33,8 @@ def main() -> None:
     ap.add_argument('--trials', type=int, default=100)
     args = ap.parse_args()
     cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0),
-             'coupled, 15 deg, 6 m, 1.2 s settle': (load_psi_file(PARAMS / 'psi_coupled.yaml'),
-                                                    15.0, 6.0, 1.2)}
+             'coupled, 15 deg, 1.2 s settle': (load_psi_file(PARAMS / 'psi_coupled.yaml'),
+                                               15.0, 0.0, 1.2)}
     out = {}
     for name, (value, budget, horizon, settle) in cases.items():
         runs = [fly(value, budget, horizon, settle, 'noisy', seed)

@@ -6,5 +6,5 @@ swingfree_planner:
   ros__parameters:
     psi_file: psi_coupled.yaml  # the installed params/psi_coupled.yaml
     max_swing_deg: 10.0         # deg, swing budget
-    goal_horizon: 6.0           # m
+    goal_horizon: 0.0           # m, none: the budget's governor chooses the aim
     settle_s: 1.2               # s, the terminal settle (LQR to rest)

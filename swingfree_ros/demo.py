@@ -44,9 +44,9 @@ def main() -> int:
     params = REPO / 'params'
 
     print('== 1. one plan from (-2, -2, 1) to the origin, paper model: the coupled preset '
-          "(10 deg swing budget, 6 m goal horizon, 1.2 s settle), then the paper's ==")
+          "(10 deg swing budget, 1.2 s settle), then the paper's ==")
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
-          '10', '--goal-horizon', '6', '--settle', '1.2', '--start', '-2', '-2', '1',
+          '10', '--settle', '1.2', '--start', '-2', '-2', '1',
           '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
           '1', '--plot', out / 'plan_paper.png'])

@@ -3,7 +3,8 @@ maximum swing of every method.
 
 * the paper preset: the greedy policy of the paper's psi (``params/psi_3d.yaml``, its mean);
 * the coupled planner (``params/psi_coupled.yaml``) at several swing budgets, with the
-  preset's goal horizon and terminal settle;
+  preset's terminal settle (and, without a budget, whose governor chooses the aim, a goal
+  horizon);
 * DP, ZV, ZVD, cubic and minimum jerk at several durations.
 
 A greedy plan's arrival time is when the arrival rule first holds; a fixed-duration baseline
@@ -43,9 +44,10 @@ DURATIONS_S = {'(-2,-2,1)': (3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0),
                '[4,5]^3': (4.5, 5.0, 6.0, 7.0, 8.0, 10.0),
                '(-20,-20,15)': (9.0, 10.0, 11.0, 12.0, 14.0)}
 BASELINES = ('DP', 'ZV', 'ZVD', 'cubic', 'minimum jerk')
-#: The coupled planner's goal horizon [m] and terminal settle [s], the preset's
-#: (``params/planner_coupled.yaml``).
-COUPLED_GOAL_HORIZON_M = 6.0
+#: The coupled planner's goal horizon [m] without a budget (with one, the budget's governor
+#: chooses the aim, as in the preset ``params/planner_coupled.yaml``) and its terminal
+#: settle [s], the preset's.
+UNBUDGETED_GOAL_HORIZON_M = 6.0
 COUPLED_SETTLE_S = 1.2
 
 
@@ -60,7 +62,7 @@ class FrontCase:
     coupled_psi: tuple
     seed: int = 0
     budgets: tuple = BUDGETS_DEG
-    goal_horizon_m: float = COUPLED_GOAL_HORIZON_M
+    unbudgeted_goal_horizon_m: float = UNBUDGETED_GOAL_HORIZON_M
     settle_s: float = COUPLED_SETTLE_S
 
 
@@ -138,8 +140,9 @@ def front_case(case: FrontCase) -> list[dict]:
                     starts, sim_factory, load)]
     coupled = CoupledValue(case.coupled_psi)
     for budget in case.budgets:
-        rows.append(_greedy(case, 'coupled', coupled, budget, case.goal_horizon_m,
-                            case.settle_s, starts, sim_factory, load))
+        horizon = case.unbudgeted_goal_horizon_m if budget == 0.0 else 0.0
+        rows.append(_greedy(case, 'coupled', coupled, budget, horizon, case.settle_s, starts,
+                            sim_factory, load))
     for name in BASELINES:
         for duration in DURATIONS_S[case.start_set]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)

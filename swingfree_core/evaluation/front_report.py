@@ -81,8 +81,8 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
     files = []
     lines = ['# Time against swing, every method (`swingfree evaluate --experiment front`)', '',
              'Arrival time and max swing are means over the trials that arrived; the '
-             "coupled planner at each swing budget (with the preset's 6 m goal horizon and "
-             '1.2 s terminal settle), the baselines at each duration.', '']
+             "coupled planner at each swing budget (with the preset's 1.2 s terminal settle; "
+             'without a budget, a 6 m goal horizon), the baselines at each duration.', '']
     for sim in simulators:
         png = out / f'front_{sim}.png'
         _plot(png, rows, sim, start_sets)
