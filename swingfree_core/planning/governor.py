@@ -16,9 +16,11 @@ The prediction is the planning model linearized at hover with the value's own fe
 ``K = (B^T W B)^-1 B^T W A`` (the continuous maximizer of ``V(A x + B a)``, ``V = x^T W x``),
 over the horizon. Along it the state is affine in ``kappa``, so each step's
 swing amplitude is a convex quadratic in ``kappa`` and each action component is linear:
-the feasible ``kappa`` form an interval, found exactly from the roots. Where no ``kappa``
-is feasible (a swing already beyond the budget), the one of least predicted swing peak is
-taken from :data:`FALLBACK_POINTS` evenly spaced values.
+the feasible ``kappa`` form an interval, found exactly from the roots. Where the action
+limits leave none of the budget's interval, the end of it nearest to them is taken (the
+grid's bounds clip the actions). Where no ``kappa`` keeps the budget (a swing already
+beyond it), the one of least predicted swing peak is taken from :data:`FALLBACK_POINTS`
+evenly spaced values.
 
 States are relative to the goal (:mod:`..dynamics.state`); metres, seconds, radians.
 """
@@ -46,8 +48,9 @@ GOVERNOR_HORIZON_S = 1.0
 #: prediction misses (the grid, the action limits, another simulator): at 1.0 the pendulum
 #: model swung 8.07 deg under an 8 deg budget from (-2,-2,1), at 0.93 7.76 deg.
 GOVERNED_FRACTION = 0.93
-#: Evenly spaced ``kappa`` tried where none keeps the budget.
-FALLBACK_POINTS = 17
+#: Evenly spaced ``kappa`` tried where none keeps the budget (17 made the aim, and the
+#: actions, jump between neighbouring points from one step to the next).
+FALLBACK_POINTS = 129
 
 
 class ReferenceGovernor:
@@ -87,9 +90,14 @@ class ReferenceGovernor:
         qc = np.einsum('ij,ij->i', alpha, alpha) - self.level2
         interval = _within_budget(qa, qb, qc, most)
         if interval is not None:
-            lo, hi = _within_limits(both[n:], -by_aim[n:], *interval)
-            if lo <= hi:
-                return hi
+            low, high = interval
+            below, above = _within_limits(both[n:], -by_aim[n:])
+            if max(low, below) <= min(high, above):
+                return min(high, above)
+            # The limits leave none of the budget's interval: its end nearest to them. The
+            # grid's bounds clip the actions, and jumping to the fallback's aim instead made
+            # the actions chatter from one step to the next.
+            return low if above < low else high
         kappas = np.linspace(0.0, most, FALLBACK_POINTS)
         # |alpha + k beta|^2 = qc + level2 + 2 k qb + k^2 qa, for every k at once
         peaks = np.max(np.outer(kappas * kappas, qa) + np.outer(2.0 * kappas, qb) + qc, axis=1)
@@ -115,15 +123,16 @@ def _within_budget(qa: np.ndarray, qb: np.ndarray, qc: np.ndarray, most: float
     return (lo, hi) if lo <= hi else None
 
 
-def _within_limits(u: np.ndarray, w: np.ndarray, lo: float, hi: float) -> tuple[float, float]:
-    """``[lo, hi]`` cut to the ``kappa`` with every ``|u_i + kappa w_i|`` within the action
-    limit; an action the aim does not move (``w_i`` = 0) is left to the grid's bounds."""
+def _within_limits(u: np.ndarray, w: np.ndarray) -> tuple[float, float]:
+    """The ``kappa`` with every ``|u_i + kappa w_i|`` within the action limit, as an interval
+    (empty where its ends cross); an action the aim does not move (``w_i`` = 0) is left to
+    the grid's bounds."""
     lim = ACTION_LIMIT_M_S2
     moved = np.abs(w) > 1e-12
     if not moved.all():
         u, w = u[moved], w[moved]
     a, b = (-lim - u) / w, (lim - u) / w
-    return max(lo, float(np.minimum(a, b).max())), min(hi, float(np.maximum(a, b).min()))
+    return float(np.minimum(a, b).max()), float(np.maximum(a, b).min())
 
 
 @functools.lru_cache(maxsize=32)
