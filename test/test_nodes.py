@@ -227,7 +227,10 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
             # The status and the setpoint of the arrival tick travel on different topics.
             assert probe.spin_until(
                 lambda p=probe, g=goals[ns]: math.dist(p.setpoints[-1][2], g) < 0.06, 5.0)
-            assert math.dist(probe.vehicle[-1][1], goals[ns]) < 0.1
+            # The vehicle follows its setpoints with a lag (longer on a loaded machine), and
+            # holds the goal after arrival.
+            assert probe.spin_until(
+                lambda p=probe, g=goals[ns]: math.dist(p.vehicle[-1][1], g) < 0.1, 5.0)
             assert len(probe.events('flying')) == 1
     finally:
         for probe in probes.values():
