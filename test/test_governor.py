@@ -106,7 +106,8 @@ def test_the_prediction_follows_the_load():
 
 
 @pytest.mark.parametrize('start, budget', [((-2, -2, 1), 8.0), ((-20, -20, 15), 15.0),
-                                           ((6, -4, -5), 5.0), ((0.5, 2.5, -1.0), 10.0)])
+                                           ((6, -4, -5), 5.0), ((0.5, 2.5, -1.0), 10.0),
+                                           ((0.0, 0.0, 3.0), 8.0)])  # the aim moves no swing
 def test_governed_plans_arrive_and_rarely_lean_on_the_budget(start, budget):
     """On its own model a governed plan arrives and never needs the budget's fallback; on the
     pendulum model it stays within 2 deg of the budget (16.63 deg under 15 from
