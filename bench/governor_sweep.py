@@ -15,6 +15,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from budget_robustness import random_starts  # the knocked starts, this file's neighbour
 
 from swingfree_core.dynamics.models import make_model
 from swingfree_core.dynamics.state import make_state
@@ -25,15 +26,6 @@ from swingfree_core.planning.psi_file import load_psi_file
 
 COUPLED = load_psi_file(Path(__file__).resolve().parents[1] / 'params' / 'psi_coupled.yaml')
 BUDGETS = (5.0, 8.0, 10.0, 15.0)
-
-
-def knocked_starts(n: int = 40) -> list[np.ndarray]:
-    rng = np.random.default_rng(1)  # the starts of bench/budget_robustness.py
-    out = []
-    for _ in range(n):
-        swing = np.radians(rng.uniform(0, 15)) * rng.normal(size=2) / np.sqrt(2)
-        out.append(make_state(tuple(rng.uniform(-3, 3, 3)), swing=tuple(swing)))
-    return out
 
 
 def fly(job) -> tuple[bool, float, float]:
@@ -53,7 +45,7 @@ def main() -> None:
     ap.add_argument('--noisy', type=int, default=100)
     args = ap.parse_args()
     near, far = make_state((-2.0, -2.0, 1.0)), make_state((-20.0, -20.0, 15.0))
-    knocked = knocked_starts()
+    knocked = random_starts(40)
     rows = []
     with ProcessPoolExecutor(2) as pool:
         for h in args.horizons:

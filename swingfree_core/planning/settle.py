@@ -198,10 +198,6 @@ class TerminalSettle:
                 return steps - n
         return None
 
-    def near_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0) -> bool:
-        """Whether a settle takes over at ``state`` (:meth:`start_one`)."""
-        return self.start_one(state, response, max_swing_deg) is not None
-
     def continues(self, state, k: int, response: SettleResponse,
                   max_swing_deg: float = 0.0) -> bool:
         """Whether the settle goes on at step ``k`` of ``response`` from ``state``: the rest
