@@ -219,3 +219,82 @@ def test_in_the_closed_loop_a_knock_ends_the_settle_and_a_new_one_follows():
     assert knocked_at is not None and on_the_grid(actions[knocked_at + 1])
     assert any(not on_the_grid(a) for a in actions[knocked_at + 2:]), 'a second settle'
     assert tick.arrived and np.linalg.norm(tick.setpoint.position - goal) < 0.01
+
+
+class KickedAt(PaperModel):
+    """The paper model with the load's rate kicked [rad/s] after the given steps."""
+
+    def __init__(self, kicks: dict[int, tuple[int, float]]) -> None:
+        super().__init__()
+        self.kicks, self.steps = kicks, 0
+
+    def step(self, states, actions):
+        nxt = np.array(super().step(states, actions), float)
+        self.steps += 1
+        if self.steps in self.kicks:
+            component, rate = self.kicks[self.steps]
+            nxt[..., component] += rate
+        return nxt
+
+
+def settle_end(planner, start) -> int:
+    """The number of steps to the end of the settle of an undisturbed plan from ``start``."""
+    _, _, actions, _ = fly(planner, PaperModel(), start)
+    assert not on_the_grid(actions[-1])
+    return len(actions)
+
+
+@pytest.mark.parametrize('start, budget, component, rate', [
+    ((-2, -2, 1), 8.0, 9, 0.1), ((1.5, 0.3, -0.8), 4.0, 8, -0.07),
+    ((-20, -20, 15), 15.0, 9, 0.12)])
+def test_a_settle_that_ends_short_of_arrival_hands_the_rest_to_the_greedy_law(
+        start, budget, component, rate):
+    """Where the settle's last step leaves more swing than the arrival rule allows (here a
+    kick of 0.07-0.12 rad/s, 1.0-1.7 deg of amplitude), the greedy law goes on at the goal
+    and the plan arrives on the first step that meets the rule; no new settle (its actions
+    are off the grid) starts while the state stays near. Starting one cost a whole 1.2 s."""
+    end = settle_end(coupled(budget), start)
+    simulator = KickedAt({end: (component, rate)})
+    result, states, actions, _ = fly(coupled(budget), simulator, start)
+    assert math.degrees(ArrivalRule().swing_amplitude(states[end])) > 1.0
+    assert result.reached[0]
+    after = actions[end:]
+    assert len(after) and all(on_the_grid(a) for a in after)
+    assert len(after) * 0.02 < 0.8, 'well within the shortest settle'
+    assert ArrivalRule().arrived_one(states[-1].tolist())
+
+
+def test_after_a_settle_has_ended_leaving_the_near_region_lets_a_new_one_start():
+    """A shove at the goal after the settle has ended (2 m/s, out of the 1.75 m region before
+    the greedy law turns it back) is a new approach: it ends with a settle again."""
+    start = (-2, -2, 1)
+    end = settle_end(coupled(), start)
+    simulator = KickedAt({end: (9, 0.1), end + 1: (3, 4.0)})
+    result, states, actions, residual = fly(coupled(), simulator, start)
+    assert result.reached[0]
+    out = np.flatnonzero(np.linalg.norm(states[end:, :3], axis=1) > 1.75)
+    assert len(out), 'the shove takes it out of the near region'
+    assert not on_the_grid(actions[-1]), 'the plan ends with a settle again'
+    assert residual <= 0.3
+
+
+def test_in_the_closed_loop_a_settle_that_ends_short_of_arrival_hands_over_too():
+    """The closed loop keeps its settles as plans do (one :class:`SettleRun`): after a settle
+    that ends with 1.4 deg left, the greedy law at the goal, on the grid, until arrival."""
+    planner = coupled()
+    goal = np.array([0.0, 0.0, 1.0])
+    start = make_state((-2.0, -2.0, 2.0))  # (-2,-2,1) from the goal
+    end = settle_end(coupled(), (-2, -2, 1))
+    policy = ClosedLoopPolicy(planner, goal, start[:3], start[3:6], ArrivalRule(),
+                              feedback_gain=1.0)
+    swing, actions = start[6:10], []
+    for k in range(end + 100):
+        tick = policy.tick(k * 0.02, swing)
+        actions.append(tick.setpoint.acceleration)
+        if tick.arrived:
+            break
+        swing = policy.model_swing(swing, tick.setpoint.acceleration)
+        if k == end - 1:
+            swing = swing + np.array([0.0, 0.0, 0.0, 0.1])
+    assert tick.arrived and end < k < end + 40
+    assert not on_the_grid(actions[end - 1]) and all(on_the_grid(a) for a in actions[end:])

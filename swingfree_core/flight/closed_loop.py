@@ -92,9 +92,7 @@ class ClosedLoopPolicy:
         self._action = np.zeros(3)
         self.feedback_gain = float(feedback_gain)
         self.used_swing: np.ndarray | None = None  # what the policy used at the last tick
-        self._settle_t0: float | None = None  # when the terminal settle in progress began
-        self._settle_k0 = 0  # and at which step of the planner's longest settle
-        self._settled = False  # a settle has ended and the state has stayed near since
+        self._settles = planner.settle_run()
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
         """The state the policy sees: reference relative to the goal, with ``swing`` =
@@ -122,6 +120,7 @@ class ClosedLoopPolicy:
         self.used_swing = swing
         state = self.relative_state(swing)
         action = self._settle_action(float(now), state)
+        settling = action is not None
         if action is None:
             idx = self.planner.action_index_one(state)
             action = self._lower + self._step * np.asarray(idx, float)
@@ -129,37 +128,20 @@ class ClosedLoopPolicy:
         setpoint = Setpoint(self.position.copy(), self.velocity.copy(), action,
                             float(now - self.t0))
         self.ticks += 1
-        arrived = self._settle_t0 is None and bool(self.arrival.arrived_one(state.tolist()))
+        arrived = not settling and bool(self.arrival.arrived_one(state.tolist()))
         if arrived and self.arrived_at is None:
             self.arrived_at = float(now)
         return TickResult(setpoint, state, arrived)
 
     def _settle_action(self, now: float, state: np.ndarray) -> np.ndarray | None:
         """The terminal settle's action at ``now`` [s], or None where the greedy action
-        applies. The settle starts where the planner finds the state near the goal and runs
-        on its own clock; a knock that puts the rest of it out of reach ends it (the greedy
-        law again, until near). Once it has ended, the greedy law goes on at the goal until
-        the state leaves the near region, after which the next approach settles again."""
-        planner = self.planner
-        if planner.settle is None:
+        applies (:class:`..planning.settle.SettleRun`: a settle runs on its own clock from
+        where the state is near; once one has ended, the greedy law goes on at the goal
+        until the state leaves the near region)."""
+        if self._settles is None:
             return None
-        if self._settle_t0 is None:
-            start = planner.settle_start(state)
-            if self._settled and start is not None:
-                return None
-            self._settled = False
-            if start is None:
-                return None
-            self._settle_t0, self._settle_k0 = now, start
-        gains = planner.settle_response().gains
-        k = self._settle_k0 + int(round((now - self._settle_t0) / self.tau))
-        if k >= len(gains):
-            self._settle_t0, self._settled = None, True
-            return None
-        if k > self._settle_k0 and not planner.settle_goes_on(state, k):
-            self._settle_t0 = None  # knocked off its course: greedy until near again
-            return self._settle_action(now, state)
-        return settle_action(gains, k, state)
+        k = self._settles.step(state, now / self.tau)
+        return None if k is None else settle_action(self._settles.response.gains, k, state)
 
     def model_swing(self, swing: np.ndarray, action: np.ndarray) -> np.ndarray:
         """The swing one step later as the planning model predicts it from ``swing`` under

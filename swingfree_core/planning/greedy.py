@@ -31,7 +31,7 @@ from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
 from .arrival import ArrivalRule, swing_amplitude_sq, swing_amplitude_sq_one
 from .coupled_value import CoupledValue
 from .governor import ReferenceGovernor
-from .settle import SettleResponse, TerminalSettle, settle_action
+from .settle import SettleResponse, SettleRun, TerminalSettle, settle_action
 from .swing_budget import (
     SWING_ROWS,
     brute_force_budget_argmax,
@@ -219,11 +219,11 @@ class GreedyPlanner:
         """Whether the settle takes over at this state (relative to the goal)."""
         return self.settle_start(state) is not None
 
-    def settle_goes_on(self, state, k: int) -> bool:
-        """Whether a settle under way goes on at step ``k`` of :meth:`settle_response` from
-        this state."""
-        return self.settle is not None and self.settle.continues(
-            state, k, self.settle_response(), self.max_swing_deg)
+    def settle_run(self) -> SettleRun | None:
+        """A new flight's settles (:class:`.settle.SettleRun`), or None without a settle."""
+        if self.settle is None:
+            return None
+        return SettleRun(self.settle, self.settle_response(), self.max_swing_deg)
 
     def _next_swing2(self, c, B, idx) -> float:
         """Squared predicted swing amplitude [rad^2] of the next state ``c + B a`` for the
@@ -337,21 +337,13 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     states: list[list[float]] = [state]
     actions: list[list[float]] = []
     reached = arrival.arrived_one(state)
-    settling: int | None = None  # the terminal settle's step (of the longest settle)
+    settles = planner.settle_run()
     while not reached and len(actions) < max_steps:
-        if settling is not None and not planner.settle_goes_on(state, settling):
-            settling = None  # knocked off its course: the greedy law again, until near
-        if settling is None:
-            settling = planner.settle_start(state)
-        if settling is not None:
-            gains = planner.settle_response().gains
-            a = settle_action(gains, settling, state).tolist()
+        k = None if settles is None else settles.step(state, len(actions))
+        if settles is not None and k is not None:  # a settle counts arrival at its end
+            a = settle_action(settles.response.gains, k, state).tolist()
             state = simulator.step(np.array(state), np.array(a)).tolist()
-            settling += 1
-            done = settling == len(gains)
-            reached = done and arrival.arrived_one(state)
-            if done:
-                settling = None
+            reached = k == settles.last_step and arrival.arrived_one(state)
         else:
             idx, c, B = planner._choose_one(state)
             a = [grid_lower[i] + step * idx[i] for i in range(3)]

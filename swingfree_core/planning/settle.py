@@ -12,7 +12,8 @@ heavier swing weight, :data:`SETTLE_COST`) gives a time-varying feedback ``a_k =
 that ends at rest at the goal with no swing after ``duration_s``; its actions are
 continuous, clipped to the action limits. The
 plan ends when the settle does, if the arrival rule holds then; if it does not (another
-model, a disturbance), the greedy policy takes over again and settles anew once near.
+model, noise), the greedy policy goes on at the goal until it does, and a knock on the way
+hands back to the greedy law, which settles anew once near (:class:`SettleRun`).
 
 It hands over only where the settle, as the linearized planning model predicts it, stays
 within the action limits (a clipped LQR no longer ends at rest) and its predicted swing
@@ -31,7 +32,7 @@ from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
 
 __all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'MENU_STEP_S', 'SettleResponse',
-           'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
+           'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
 
 
 @dataclass(frozen=True)
@@ -179,14 +180,19 @@ class TerminalSettle:
         per duration, load, step and cost: about 0.1 s)."""
         return _response(self.longest_s, model.load, model.tau, self.cost)
 
+    def within_region(self, state) -> bool:
+        """Whether ``state`` is within ``radius_m`` of the goal and slower than
+        ``speed_m_s``, where a settle may hand over."""
+        x, y, z, vx, vy, vz = (float(s) for s in state[:6])
+        return (x * x + y * y + z * z <= self.radius_m ** 2
+                and vx * vx + vy * vy + vz * vz <= self.speed_m_s ** 2)
+
     def start_one(self, state, response: SettleResponse, max_swing_deg: float = 0.0
                   ) -> int | None:
         """The step of ``response`` a settle from ``state`` (10 floats) starts at (the
         shortest settle within the limits), or None where none hands over; ``max_swing_deg``
         > 0 is the swing budget [deg]."""
-        x, y, z, vx, vy, vz = (float(s) for s in state[:6])
-        if (x * x + y * y + z * z > self.radius_m ** 2
-                or vx * vx + vy * vy + vz * vz > self.speed_m_s ** 2):
+        if not self.within_region(state):
             return None
         swing = math.radians(max_swing_deg if max_swing_deg > 0.0 else self.swing_deg)
         steps = len(response.gains)
@@ -212,6 +218,56 @@ class TerminalSettle:
         """
         swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
         return response.swing_peak(state, k) <= math.radians(swing + 1.0)
+
+
+class SettleRun:
+    """The settles of one flight, one step at a time: which step of the longest settle
+    (:class:`SettleResponse`) to fly now, or none (the greedy law). Plans
+    (:func:`.greedy.rollout`) and the closed loop (:mod:`..flight.closed_loop`) share it.
+
+    A settle starts where the state is near (:meth:`TerminalSettle.start_one`) and runs on
+    its own clock. A knock that puts the rest of it beyond the swing cap
+    (:meth:`TerminalSettle.continues`) ends it: the greedy law again, and a new settle as soon
+    as one hands over. A settle that has run to its end without meeting the arrival rule
+    (another model, noise) leaves the rest to the greedy law at the goal: no new settle
+    starts until the state has left the near region. Starting one at once cost a whole
+    shortest settle (1.2 s) for what was left: the finite-horizon LQR's first steps are
+    large even for a small state (its swing weights), so the shortest settles are often
+    beyond the action limits there, and the next longer one was taken.
+    """
+
+    def __init__(self, settle: TerminalSettle, response: SettleResponse,
+                 max_swing_deg: float = 0.0) -> None:
+        self.settle, self.response, self.max_swing_deg = settle, response, max_swing_deg
+        self._began: float | None = None  # when the settle under way began [steps]
+        self._first = 0  # and its first step of the longest settle
+        self._ended = False  # a settle has run to its end and the state has stayed near
+
+    @property
+    def last_step(self) -> int:
+        """The longest settle's last step: a settle ends with it."""
+        return len(self.response.gains) - 1
+
+    def step(self, state, now_steps: float) -> int | None:
+        """The settle step to fly at ``now_steps`` (time in steps of the planning model,
+        from any origin) from ``state`` (10,), or None where the greedy law applies."""
+        if self._began is not None:
+            k = self._first + int(round(now_steps - self._began))
+            if k > self.last_step:
+                self._began, self._ended = None, True
+            elif k > self._first and not self.settle.continues(
+                    state, k, self.response, self.max_swing_deg):
+                self._began = None  # knocked off its course
+            else:
+                return k
+        if self._ended:
+            if self.settle.within_region(state):
+                return None
+            self._ended = False
+        start = self.settle.start_one(state, self.response, self.max_swing_deg)
+        if start is not None:
+            self._began, self._first = float(now_steps), start
+        return start
 
 
 @functools.lru_cache(maxsize=4)
