@@ -169,7 +169,8 @@ def main(argv: list[str] | None = None) -> int:
     node = MissionClient()
     results = []
     try:
-        if not node.client.wait_for_service(timeout_sec=20.0):
+        # A planner node's first start after an install compiles its solvers (about 20 s).
+        if not node.client.wait_for_service(timeout_sec=60.0):
             print('mission: error: plan_to_waypoint is not available', file=sys.stderr)
             return 2
         if not node.spin_until(lambda: node.vehicle is not None, 10.0):

@@ -94,6 +94,7 @@ class PlannerNode(Node):
                                      max_swing_deg=p['max_swing_deg'],
                                      goal_horizon_m=p['goal_horizon'],
                                      settle_s=p['settle_s'])
+        warm_up_s = self.planner.warm_up()  # the first plan must not wait for a compiler
         self.estimator = MocapStateEstimator(
             window=p['velocity_window'],
             clock=MocapClock(future_tolerance=p['mocap_future_tolerance'],
@@ -152,7 +153,8 @@ class PlannerNode(Node):
                                              f'{self.recorder.error}', self.now()))
         self.get_logger().info(
             f'planning with {self.value.source}, psi={self.value.psi.round(1).tolist()}, '
-            f'{self.planner.grid.size} actions, {self.rate_hz:g} Hz, frame {self.frame_id}')
+            f'{self.planner.grid.size} actions, {self.rate_hz:g} Hz, frame {self.frame_id} '
+            f'(solvers ready in {warm_up_s:.1f} s)')
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

@@ -35,3 +35,12 @@ def pytest_configure(config):
     # One domain per test run (pid-derived, within the 0..101 range Fast DDS allows on Linux)
     # so concurrent runs on one machine never see each other's nodes.
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+
+
+@pytest.fixture(scope='session', autouse=True)
+def compiled_solvers():
+    """The planner's solvers compiled (and cached on disk) once, before any test starts a
+    node: a node compiling them itself would spend its readiness deadline on it."""
+    from swingfree_core.planning.greedy import GreedyPlanner
+    from swingfree_core.planning.value import ValueFunction
+    GreedyPlanner(ValueFunction([-1.0, -1.0, -1.0, -1.0])).warm_up()

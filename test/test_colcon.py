@@ -49,7 +49,9 @@ def test_installed_executables_run(install, tmp_path):
     with open(log, 'w') as fh:
         node = subprocess.Popen([sys.executable, str(lib / 'planner_node'), '--ros-args', '-r',
                                  '__ns:=/colcon'], env=env, stdout=fh, stderr=subprocess.STDOUT)
-        deadline = time.monotonic() + 30
+        # The installed copy compiles the planner's solvers itself on its first start (its
+        # own cache: numba keys it by the source file), about 20 s here.
+        deadline = time.monotonic() + 180
         while time.monotonic() < deadline and 'planning with' not in log.read_text():
             assert node.poll() is None, log.read_text()
             time.sleep(0.1)

@@ -1,7 +1,10 @@
 """The swing budget: exact on the grid against the brute force, honoured along whole plans,
 and what happens when no action can honour it."""
 
+import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -10,7 +13,7 @@ from swingfree_core.dynamics.models import PaperModel, PendulumModel
 from swingfree_core.errors import ConfigError
 from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.aim import GoalAim
-from swingfree_core.planning.argmax_scalar import quadratic_from_affine
+from swingfree_core.planning.argmax_scalar import quadratic_from_affine, terms_array
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
@@ -59,10 +62,11 @@ def test_budgeted_choice_is_the_brute_force_one(value, grid, budget):
         assert ours == reference, (state.tolist(), ours, reference)
         beyond += amplitude_deg(state) > budget
         # The solver on its own, held to the budget itself: the fallback branch too.
-        c, B = MODEL.affine_one(state)
-        Qu, u = quadratic_from_affine(c, B, value.weight_terms, grid.lower.tolist(), grid.step)
-        K, k, k0 = budget_quadratic(c, B, grid.lower.tolist(), grid.step, OMEGA ** 2)
-        counts = [int(n) for n in grid.counts]
+        c, B = (np.array(m) for m in MODEL.affine_one(state))
+        Qu, u = quadratic_from_affine(c, B, terms_array(value.weight_terms), grid.lower,
+                                      grid.step)
+        K, k, k0 = budget_quadratic(c, B, grid.lower, grid.step, OMEGA ** 2)
+        counts = grid.counts
         fixed, feasible, _ = constrained_argmax_one(Qu, u, counts, K, k, k0,
                                                     math.radians(budget) ** 2)
         reference, ref_feasible = brute_force_budget_argmax(
@@ -187,8 +191,62 @@ def test_a_bad_budget_is_refused(bad):
         GreedyPlanner(PAPER, max_swing_deg=bad)
 
 
+@pytest.mark.parametrize('budget', [0.0, 8.0])
+@pytest.mark.parametrize('index, bad', [(0, float('nan')), (4, float('inf')), (8, float('nan'))])
+def test_a_state_that_is_not_finite_is_refused(budget, index, bad):
+    """The compiled solvers would choose some action from NaN or inf; the planner refuses
+    the state instead, and plans the next one as before."""
+    planner = GreedyPlanner(COUPLED, max_swing_deg=budget)
+    state = [-2.0, -2.0, 1.0, 0.5, 0.0, 0.0, 0.1, 0.0, 0.0, 0.2]
+    good = planner.action_index_one(state)
+    state[index] = bad
+    with pytest.raises(ValueError, match='not finite'):
+        planner.action_index_one(state)
+    state[index] = 0.0 if index != 0 else -2.0
+    assert planner.action_index_one(state) == good
+
+
 def test_no_budget_is_the_plain_greedy_rule():
     states = states_near_the_budget(30, 10.0, seed=9)
     plain = GreedyPlanner(ValueFunction(PAPER.psi), ActionGrid(step=0.25))
     zero = GreedyPlanner(ValueFunction(PAPER.psi), ActionGrid(step=0.25), max_swing_deg=0.0)
     assert np.array_equal(plain.actions(states), zero.actions(states))
+
+
+WARM_UP_CHECK = """
+import json, numba, numpy as np
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.planning import argmax_scalar, budget_multiplier, governor, quadric_ranges
+from swingfree_core.planning import swing_budget
+from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.resources import params_dir
+
+def signatures():
+    return {f"{m.__name__}.{n}": len(f.signatures)
+            for m in (argmax_scalar, budget_multiplier, governor, quadric_ranges, swing_budget)
+            for n, f in vars(m).items()
+            if isinstance(f, numba.core.registry.CPUDispatcher) and f.__module__ == m.__name__}
+
+value = load_psi_file(params_dir() / "psi_coupled.yaml")
+GreedyPlanner(value, max_swing_deg=8.0, settle_s=1.2).warm_up()
+warm = signatures()
+for start, budget in (((-20, -20, 15), 4.0), ((-2, -2, 1), 10.0), ((0.5, 0.2, 0.1), 2.0)):
+    s = np.zeros((1, 10))
+    s[0, :3], s[0, 8] = start, 0.8
+    rollout(GreedyPlanner(value, max_swing_deg=budget, settle_s=1.2), PaperModel(), s)
+print(json.dumps([warm, signatures()]))
+"""
+
+
+def test_the_warm_up_compiles_every_solver_a_plan_calls():
+    """A node warms its planner up before it serves the first plan (``warm_up``): in a fresh
+    process, the solvers a plan calls from Python are compiled by it, and budgeted plans
+    from far, near and swinging starts compile nothing more."""
+    out = subprocess.run([sys.executable, '-c', WARM_UP_CHECK], capture_output=True,
+                         text=True, timeout=280, check=True)
+    warm, after = json.loads(out.stdout)
+    entry = ['argmax_scalar.quadratic_from_affine', 'argmax_scalar.exact_grid_argmax_one',
+             'governor._fraction', 'swing_budget.budget_quadratic', 'swing_budget._constrained']
+    assert all(warm[f'swingfree_core.planning.{name}'] == 1 for name in entry), warm
+    assert after == warm

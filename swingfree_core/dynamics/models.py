@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ..defaults import TAU_S
@@ -17,7 +18,8 @@ from ..errors import ConfigError
 from .protocol import Dynamics
 from .state import ETA, ETA_DOT, STATE_DIM, SWING, LoadParams, P, V
 
-__all__ = ['PaperModel', 'PendulumModel', 'NoisyModel', 'make_model', 'SIMULATOR_NAMES']
+__all__ = ['PaperModel', 'PendulumModel', 'NoisyModel', 'make_model', 'affine_next',
+           'SIMULATOR_NAMES']
 
 SIMULATOR_NAMES = ('paper', 'noisy', 'pendulum')
 
@@ -26,6 +28,44 @@ def _integrate_vehicle(states: np.ndarray, actions: np.ndarray, tau: float):
     """Exact position and velocity update for an acceleration held over ``tau`` (eq. 2)."""
     p, v = states[..., P], states[..., V]
     return p + tau * v + 0.5 * tau * tau * actions, v + tau * actions
+
+
+@numba.njit(cache=True)
+def _affine(state, tau, length, g):
+    """:meth:`PaperModel.affine_one` (the same arithmetic as :meth:`PaperModel.step`)."""
+    phi, theta, phi_d, theta_d = state[6], state[7], state[8], state[9]
+    sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+    m_phi = (st * sp / length, -cp / length, ct * sp / length)
+    m_theta = (-ct * cp / length, 0.0, cp * st / length)
+    acc_phi, acc_theta = -g * m_phi[2], -g * m_theta[2]
+    h = 0.5 * tau * tau
+    c = np.empty(10)
+    B = np.zeros((10, 3))
+    for i in range(3):
+        c[i] = state[i] + tau * state[3 + i]
+        c[3 + i] = state[3 + i]
+        B[i, i] = h
+        B[3 + i, i] = tau
+    c[6] = phi + tau * phi_d + h * acc_phi
+    c[7] = theta + tau * theta_d + h * acc_theta
+    c[8] = phi_d + tau * acc_phi
+    c[9] = theta_d + tau * acc_theta
+    for i in range(3):
+        B[6, i] = h * m_phi[i]
+        B[7, i] = h * m_theta[i]
+        B[8, i] = tau * m_phi[i]
+        B[9, i] = tau * m_theta[i]
+    return c, B
+
+
+@numba.njit(cache=True)
+def affine_next(c, B, a):
+    """``c + B a`` (10,) for one state's :meth:`PaperModel.affine_one` and an action (3,),
+    summed left to right as plain floats would."""
+    out = np.empty(10)
+    for j in range(10):
+        out[j] = c[j] + B[j, 0] * a[0] + B[j, 1] * a[1] + B[j, 2] * a[2]
+    return out
 
 
 class PaperModel:
@@ -57,27 +97,14 @@ class PaperModel:
         theta_dd = -ct * cp * ax + cp * st * az
         return np.stack([phi_dd, theta_dd], axis=-1) / self.load.cable_length
 
-    def affine_one(self, state) -> tuple[list[float], list[list[float]]]:
-        """``c`` (10 floats) and ``B`` (10 rows of 3) with ``step(state, a) == c + B a``.
+    def affine_one(self, state) -> tuple[np.ndarray, np.ndarray]:
+        """``c`` (10,) and ``B`` (10, 3) with ``step(state, a) == c + B a``.
 
-        Plain floats for one state: the single-trajectory planner calls this every 20 ms step,
+        For one state, compiled: the single-trajectory planner calls this every 20 ms step,
         where numpy's per-call overhead would dominate. Tested against :meth:`step`.
         """
-        x, y, z, vx, vy, vz, phi, theta, phi_d, theta_d = (float(s) for s in state)
-        tau, length, g = self.tau, self.load.cable_length, self.load.gravity
-        sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
-        m_phi = (st * sp / length, -cp / length, ct * sp / length)
-        m_theta = (-ct * cp / length, 0.0, cp * st / length)
-        acc_phi, acc_theta = -g * m_phi[2], -g * m_theta[2]
-        h = 0.5 * tau * tau
-        c = [x + tau * vx, y + tau * vy, z + tau * vz, vx, vy, vz,
-             phi + tau * phi_d + h * acc_phi, theta + tau * theta_d + h * acc_theta,
-             phi_d + tau * acc_phi, theta_d + tau * acc_theta]
-        B = [[h, 0.0, 0.0], [0.0, h, 0.0], [0.0, 0.0, h],
-             [tau, 0.0, 0.0], [0.0, tau, 0.0], [0.0, 0.0, tau],
-             [h * m for m in m_phi], [h * m for m in m_theta],
-             [tau * m for m in m_phi], [tau * m for m in m_theta]]
-        return c, B
+        return _affine(np.asarray(state, float), self.tau, self.load.cable_length,
+                       self.load.gravity)
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Next states, shape broadcast(states[..., :], actions[..., :]) with last axis 10."""

@@ -30,6 +30,7 @@ from __future__ import annotations
 import functools
 import math
 
+import numba
 import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2
@@ -75,64 +76,80 @@ class ReferenceGovernor:
         """``kappa`` in [0, ``most``] for one state (10,): the plan aims at ``kappa`` times
         its position relative to the goal (1: at the goal; ``most`` < 1 where other limits,
         the goal horizon, already hold it closer)."""
-        x = np.asarray(state, float)
-        p = x[:3]
-        if not p.any():
+        if state[0] == 0.0 and state[1] == 0.0 and state[2] == 0.0:
             return 1.0
-        # Aimed at r = (1 - kappa) p, the predicted swing is alpha + kappa beta (each step's
-        # four components scaled to amplitude) and the actions u + kappa w.
-        by_aim = self._by_aim @ p
-        both = self._by_state @ x + by_aim
-        n = self._swing_rows
-        alpha, beta = both[:n].reshape(-1, 4), -by_aim[:n].reshape(-1, 4)
-        qa = np.einsum('ij,ij->i', beta, beta)
-        qb = np.einsum('ij,ij->i', alpha, beta)
-        qc = np.einsum('ij,ij->i', alpha, alpha) - self.level2
-        interval = _within_budget(qa, qb, qc, most)
-        if interval is not None:
-            low, high = interval
-            below, above = _within_limits(both[n:], -by_aim[n:])
-            if max(low, below) <= min(high, above):
-                return min(high, above)
-            # The limits leave none of the budget's interval: its end nearest to them. The
-            # grid's bounds clip the actions, and jumping to the fallback's aim instead made
-            # the actions chatter from one step to the next.
-            return low if above < low else high
-        kappas = np.linspace(0.0, most, FALLBACK_POINTS)
-        # |alpha + k beta|^2 = qc + level2 + 2 k qb + k^2 qa, for every k at once
-        peaks = np.max(np.outer(kappas * kappas, qa) + np.outer(2.0 * kappas, qb) + qc, axis=1)
-        return float(kappas[int(np.argmin(peaks))])
+        return _fraction(self._by_state, self._by_aim, self._swing_rows,
+                         np.asarray(state, float), self.level2,
+                         float(most), ACTION_LIMIT_M_S2, FALLBACK_POINTS)
 
 
-def _within_budget(qa: np.ndarray, qb: np.ndarray, qc: np.ndarray, most: float
-                   ) -> tuple[float, float] | None:
-    """The interval of ``kappa`` in [0, ``most``] with ``qa kappa^2 + 2 qb kappa + qc <= 0``
-    at every step (``qa >= 0``), or None where there is none."""
-    flat = qa <= 1e-18  # a swing the aim does not move (a purely vertical step)
-    if flat.any():
-        if np.any(qc[flat] > 0.0):
-            return None
-        qa, qb, qc = qa[~flat], qb[~flat], qc[~flat]
-        if not len(qa):
-            return 0.0, most
-    disc = qb * qb - qa * qc
-    if disc.min() < 0.0:
-        return None
-    root = np.sqrt(disc)
-    lo, hi = max(0.0, float(((-qb - root) / qa).max())), min(most, float(((root - qb) / qa).min()))
-    return (lo, hi) if lo <= hi else None
+@numba.njit(cache=True)
+def _fraction(by_state, by_aim, swing_rows, x, level2, most, limit, fallback_points):
+    """:meth:`ReferenceGovernor.fraction_one` compiled (the prediction is ~350 rows, which
+    numpy took ~80 us a step for, most of it per-call overhead).
 
-
-def _within_limits(u: np.ndarray, w: np.ndarray) -> tuple[float, float]:
-    """The ``kappa`` with every ``|u_i + kappa w_i|`` within the action limit, as an interval
-    (empty where its ends cross); an action the aim does not move (``w_i`` = 0) is left to
-    the grid's bounds."""
-    lim = ACTION_LIMIT_M_S2
-    moved = np.abs(w) > 1e-12
-    if not moved.all():
-        u, w = u[moved], w[moved]
-    a, b = (-lim - u) / w, (lim - u) / w
-    return float(np.minimum(a, b).max()), float(np.maximum(a, b).min())
+    Aimed at ``r = (1 - kappa) p`` the predicted swing of each step is ``alpha + kappa beta``
+    (its four components scaled to amplitude) and the actions ``u + kappa w``.
+    """
+    rows = by_state.shape[0]
+    both = np.empty(rows)  # alpha, then u
+    moved = np.empty(rows)  # -beta, then -w
+    for r in range(rows):
+        acc = 0.0
+        for j in range(10):
+            acc += by_state[r, j] * x[j]
+        aim = by_aim[r, 0] * x[0] + by_aim[r, 1] * x[1] + by_aim[r, 2] * x[2]
+        both[r] = acc + aim
+        moved[r] = aim
+    steps = swing_rows // 4
+    qa, qb, qc = np.empty(steps), np.empty(steps), np.empty(steps)
+    for i in range(steps):  # |alpha + k beta|^2 - level2 = qa k^2 + 2 qb k + qc
+        a2 = ab = b2 = 0.0
+        for c in range(4 * i, 4 * i + 4):
+            a2 += both[c] * both[c]
+            ab -= both[c] * moved[c]
+            b2 += moved[c] * moved[c]
+        qa[i], qb[i], qc[i] = b2, ab, a2 - level2
+    low, high, within = 0.0, most, True
+    for i in range(steps):
+        if qa[i] <= 1e-18:  # a swing the aim does not move (a purely vertical step)
+            if qc[i] > 0.0:
+                within = False
+            continue
+        disc = qb[i] * qb[i] - qa[i] * qc[i]
+        if disc < 0.0:
+            within = False
+            continue
+        root = math.sqrt(disc)
+        low = max(low, (-qb[i] - root) / qa[i])
+        high = min(high, (root - qb[i]) / qa[i])
+    if within and low <= high:
+        below, above = -math.inf, math.inf  # the actions within the limit
+        for r in range(swing_rows, rows):
+            w = -moved[r]
+            if abs(w) > 1e-12:  # an action the aim does not move is left to the grid's bounds
+                a, b = (-limit - both[r]) / w, (limit - both[r]) / w
+                below, above = max(below, min(a, b)), min(above, max(a, b))
+        if max(low, below) <= min(high, above):
+            return min(high, above)
+        # The limits leave none of the budget's interval: its end nearest to them. The
+        # grid's bounds clip the actions, and jumping to the fallback's aim instead made
+        # the actions chatter from one step to the next.
+        return low if above < low else high
+    kappas = np.empty(fallback_points)
+    spacing = most / (fallback_points - 1)
+    for m in range(fallback_points):
+        kappas[m] = most if m == fallback_points - 1 else m * spacing
+    peaks = np.full(fallback_points, -math.inf)
+    for i in range(steps):  # step by step over every kappa: the inner loop vectorizes
+        for m in range(fallback_points):
+            kappa = kappas[m]
+            peaks[m] = max(peaks[m], kappa * kappa * qa[i] + 2.0 * kappa * qb[i] + qc[i])
+    best, best_peak = 0.0, math.inf
+    for m in range(fallback_points):
+        if peaks[m] < best_peak:
+            best, best_peak = kappas[m], peaks[m]
+    return best
 
 
 @functools.lru_cache(maxsize=32)

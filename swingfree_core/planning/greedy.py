@@ -9,6 +9,7 @@ the paper model as simulator the two coincide. A trajectory stops at arrival (se
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,24 +21,24 @@ from ..defaults import (
     MAX_SETTLE_S,
     TAU_S,
 )
-from ..dynamics.models import PaperModel
+from ..dynamics.models import PaperModel, affine_next
 from ..dynamics.protocol import Dynamics
 from ..dynamics.state import STATE_DIM, swing_deg
 from ..errors import ConfigError
 from .actions import ActionGrid
 from .aim import GoalAim
 from .argmax import brute_force_argmax, exact_grid_argmax
-from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine
-from .arrival import ArrivalRule, swing_amplitude_sq, swing_amplitude_sq_one
+from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine, terms_array
+from .arrival import ArrivalRule, swing_amplitude_sq
 from .coupled_value import CoupledValue
 from .governor import ReferenceGovernor
 from .settle import SettleResponse, SettleRun, TerminalSettle, settle_action
 from .swing_budget import (
-    SWING_ROWS,
     brute_force_budget_argmax,
     budget_quadratic,
     constrained_argmax_one,
     effective_budget2,
+    next_swing2,
 )
 from .value import PsiBatch, ValueFunction
 
@@ -92,13 +93,15 @@ class GreedyPlanner:
         load = getattr(self.model, 'load', None)
         # omega^2 = g / L of the planning model's pendulum [1/s^2] (the budget's amplitude).
         self._omega2: float = load.gravity / load.cable_length if load is not None else 1.0
-        self._terms = None if isinstance(value, PsiBatch) else value.weight_terms
+        terms = None if isinstance(value, PsiBatch) else value.weight_terms
+        self._terms = None if terms is None else terms_array(terms)
         #: Where plans aim: the goal, or a point on the way (goal horizon, budget governor);
         #: with a :class:`PsiBatch`, each psi has its own (:meth:`_aim_of`).
-        self.aim = self._aim_of(self._terms)
+        self.aim = self._aim_of(terms)
         self._aims: dict[tuple, GoalAim] = {}
         self._lower = grid.lower.tolist()
-        self._counts = [int(n) for n in grid.counts]
+        self._lower_array = np.array(grid.lower, float)
+        self._counts = np.array(grid.counts, np.int64)
         #: Steps planned so far on which no action could keep the budget (the fallback ran).
         self.budget_exceeded_steps = 0
         self._hint: tuple[int, int, int] | None = None
@@ -164,11 +167,24 @@ class GreedyPlanner:
                                                    math.radians(self.max_swing_deg))[0]
             else:  # it aims from the state itself
                 aim = self.aim if aims is None else aims[n]
-                idx[n] = self._solve_one(states[n], one.weight_terms, aim)[0]
+                idx[n] = self._solve_one(states[n], terms_array(one.weight_terms), aim)[0]
         return idx
 
+    def warm_up(self) -> float:
+        """Compile the per-step solvers (numba; cached on disk after the first time, about
+        20 s) by choosing one budgeted action from a swinging state, on a fresh planner of the
+        same value, grid and model: a node calls this before it serves its first plan.
+        Returns the seconds it took."""
+        started = time.monotonic()
+        value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
+            else self.value
+        model = self.model if isinstance(self.model, PaperModel) else PaperModel()
+        state = [-2.0, -2.0, 1.0, 1.0, 1.0, 0.0, 0.2, -0.2, 0.5, 0.5]
+        GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
+        return time.monotonic() - started
+
     def action_index_one(self, state) -> tuple[int, int, int]:
-        """Grid index of the greedy action for one state, by the plain-float exact solver."""
+        """Grid index of the greedy action for one state, by the compiled exact solver."""
         return self._choose_one(state)[0]
 
     def _choose_one(self, state):
@@ -176,27 +192,30 @@ class GreedyPlanner:
         return self._solve_one(state, self._terms, self.aim)
 
     def _solve_one(self, state, terms, aim: GoalAim):
+        if not math.isfinite(sum(state)):  # the compiled solvers would not notice
+            raise ValueError(f'cannot plan from a state that is not finite: {list(state)}')
         shift = aim.shift_one(state)
         if shift is not None:
             state = [state[0] + shift[0], state[1] + shift[1], state[2] + shift[2]] + \
                 [float(x) for x in state[3:]]
         c, B = self.model.affine_one(state)  # type: ignore[attr-defined]
-        Qu, u = quadratic_from_affine(c, B, terms, self._lower, self.grid.step)
+        lower, step = self._lower_array, self.grid.step
+        Qu, u = quadratic_from_affine(c, B, terms, lower, step)
         idx = exact_grid_argmax_one(Qu, u, self._counts)
         if self._budget2 is not None:
             # Beyond the budget (a start, a knock, model error) the swing may not grow: the
             # value, which damps it, chooses among the actions that keep it from growing.
             budget2 = effective_budget2(state, self._budget2, self._omega2)
             feasible = True
-            if self._next_swing2(c, B, idx) > budget2:
-                K, k, k0 = budget_quadratic(c, B, self._lower, self.grid.step, self._omega2)
+            if next_swing2(c, B, lower, step, idx[0], idx[1], idx[2], self._omega2) > budget2:
+                K, k, k0 = budget_quadratic(c, B, lower, step, self._omega2)
                 idx, feasible, self._warm = constrained_argmax_one(
                     Qu, u, self._counts, K, k, k0, budget2, self._hint, self._warm, idx)
             if not feasible or budget2 > self._budget2:
                 self.budget_exceeded_steps += 1
             self._hint = idx
         if shift is not None:  # c is the next state of the true position again
-            c = [c[0] - shift[0], c[1] - shift[1], c[2] - shift[2]] + c[3:]
+            c[0], c[1], c[2] = c[0] - shift[0], c[1] - shift[1], c[2] - shift[2]
         return idx, c, B
 
     def settle_response(self) -> SettleResponse:
@@ -224,16 +243,6 @@ class GreedyPlanner:
         if self.settle is None:
             return None
         return SettleRun(self.settle, self.settle_response(), self.max_swing_deg)
-
-    def _next_swing2(self, c, B, idx) -> float:
-        """Squared predicted swing amplitude [rad^2] of the next state ``c + B a`` for the
-        grid action ``idx`` (:func:`.arrival.swing_amplitude_sq`)."""
-        step, lower = self.grid.step, self._lower
-        a0, a1, a2 = (lower[0] + step * idx[0], lower[1] + step * idx[1],
-                      lower[2] + step * idx[2])
-        return swing_amplitude_sq_one(
-            [c[j] + B[j][0] * a0 + B[j][1] * a1 + B[j][2] * a2 for j in SWING_ROWS],
-            self._omega2)
 
     def aimed_states(self, states: np.ndarray) -> np.ndarray:
         """States (N, 10) with the goal moved to where the planner aims (:mod:`.aim`)."""
@@ -323,7 +332,7 @@ def rollout(planner: GreedyPlanner, simulator: Dynamics, starts: np.ndarray,
 
 def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
                  max_duration: float, arrival: ArrivalRule) -> Rollout:
-    """:func:`rollout` for one start, in plain floats (same actions, ~10x less overhead).
+    """:func:`rollout` for one start, by the one-state solvers (same actions, far less overhead).
 
     When the simulator is the planning model itself, the next state is the ``c + B a`` the
     planner has already computed; any other simulator is stepped as usual.
@@ -341,15 +350,19 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     while not reached and len(actions) < max_steps:
         k = None if settles is None else settles.step(state, len(actions))
         if settles is not None and k is not None:  # a settle counts arrival at its end
-            a = settle_action(settles.response.gains, k, state).tolist()
-            state = simulator.step(np.array(state), np.array(a)).tolist()
+            action = settle_action(settles.response.gains, k, state)
+            if same_model:
+                c, B = planner.model.affine_one(state)  # type: ignore[attr-defined]
+                state = affine_next(c, B, action).tolist()
+            else:
+                state = simulator.step(np.array(state), action).tolist()
+            a = action.tolist()
             reached = k == settles.last_step and arrival.arrived_one(state)
         else:
             idx, c, B = planner._choose_one(state)
             a = [grid_lower[i] + step * idx[i] for i in range(3)]
             if same_model:
-                state = [c[j] + B[j][0] * a[0] + B[j][1] * a[1] + B[j][2] * a[2]
-                         for j in range(10)]
+                state = affine_next(c, B, np.array(a)).tolist()
             else:
                 state = simulator.step(np.array(state), np.array(a)).tolist()
             reached = arrival.arrived_one(state)
