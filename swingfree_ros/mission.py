@@ -38,10 +38,18 @@ from .runner import spin_until
 __all__ = ['MissionClient', 'load_waypoints', 'main']
 
 
-#: A refusal the planner gives while it has had no vehicle pose yet, and how long the mission
-#: retries it [s] before it counts as a failed waypoint.
-NOT_READY = 'no vehicle pose received yet'
+#: Refusals for want of mocap: none heard yet (DDS discovery is per subscription, so right after
+#: start-up the planner may not have heard a body the mission has) or none for longer than
+#: mocap_timeout. The mission retries them for PLANNER_READY_TIMEOUT_S [s] before the waypoint
+#: counts as failed; the planner moves nothing while it refuses.
+WAITING_FOR_MOCAP = ('no vehicle pose received yet', 'no load pose received yet',
+                     'mocap is stale')
 PLANNER_READY_TIMEOUT_S = 10.0
+
+
+def waiting_for_mocap(reason: str) -> bool:
+    """Whether a refusal's reason is one the mission retries (see WAITING_FOR_MOCAP)."""
+    return any(words in reason for words in WAITING_FOR_MOCAP)
 
 
 def load_waypoints(path: str | Path) -> tuple[str, np.ndarray]:
@@ -185,10 +193,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f'   (the load is knocked 2 s into flight {k}: 0.43 m/s across the '
                       'cable, 40 deg/s)', flush=True)
             result = node.fly_to(frame_id, waypoint, args.hold, args.settle, knock)
-            # The planner may not have heard the vehicle yet when the mission has (DDS
-            # discovery is per subscription): that refusal is retried, not a failed waypoint.
             deadline = time.monotonic() + PLANNER_READY_TIMEOUT_S
-            while (not result['ok'] and NOT_READY in result['reason']
+            while (not result['ok'] and waiting_for_mocap(result['reason'])
                    and time.monotonic() < deadline):
                 node.spin_until(lambda: False, 0.25)
                 result = node.fly_to(frame_id, waypoint, args.hold, args.settle, knock)

@@ -25,7 +25,9 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core.dynamics.state import swing_angles_from_positions
+from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_ros.conversions import pose_position, setpoint_fields
+from swingfree_ros.mission import waiting_for_mocap
 from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
 
@@ -119,6 +121,7 @@ class Probe(Node):
         self.paths: list[PathMsg] = []
         self.vehicle: list[tuple] = []
         self.load: list[tuple] = []
+        self.refusal: str | None = None  # the reason the last request was refused
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 100)
         self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
         self.create_subscription(PathMsg, 'planned_path', self.paths.append, LATCHED)
@@ -158,9 +161,13 @@ class Probe(Node):
 
     def request(self, goal, frame='world', start=None, start_frame='world', tolerance=0.0,
                 timeout: float = 10.0) -> PathMsg:
+        """One plan_to_waypoint call; a refusal's reason (from `status`) lands in
+        ``self.refusal``, paired with the call by the goal's stamp."""
         assert self.client.wait_for_service(timeout_sec=15.0), 'service not available'
         req = GetPlan.Request()
         req.goal.header.frame_id = frame
+        req.goal.header.stamp = self.get_clock().now().to_msg()
+        request_id = stamp_nanoseconds(req.goal.header.stamp)
         req.goal.pose.position.x, req.goal.pose.position.y, req.goal.pose.position.z = \
             (float(v) for v in goal)
         if start is not None:
@@ -170,7 +177,28 @@ class Probe(Node):
         req.tolerance = float(tolerance)
         future = self.client.call_async(req)
         assert self.spin_until(future.done, timeout), 'no service response'
-        return future.result().plan
+        plan = future.result().plan
+        self.refusal = None
+        if not plan.poses:
+            def refusal():
+                return next((s['reason'] for s in self.statuses if s.get('refused')
+                             and s.get('request_id') == request_id), None)
+            self.spin_until(lambda: refusal() is not None, 2.0)
+            self.refusal = refusal() or 'refused (no status for this request)'
+        return plan
+
+    def plan(self, goal, deadline: float = 20.0, **request) -> PathMsg:
+        """A plan to ``goal`` that must be accepted. Refusals for want of mocap (none yet, or
+        stale for a moment on a loaded machine) are retried for ``deadline`` [s]; any
+        other refusal fails at once, with its reason."""
+        give_up = time.monotonic() + deadline
+        while True:
+            plan = self.request(goal, **request)
+            if plan.poses:
+                return plan
+            reason = self.refusal or ''
+            assert waiting_for_mocap(reason) and time.monotonic() < give_up, reason
+            self.spin_for(0.2)
 
     def events(self, state: str) -> list[dict]:
         """Status changes (not heartbeats or notices) with the given state."""

@@ -37,7 +37,7 @@ def fly_knocked(ns, tmp_path, execution, knock=(0.0, 0.35, 0.0), sim=None):
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load, 20.0), \
             planner.output()
-        assert len(probe.request(GOAL).poses) > 0
+        probe.plan(GOAL)
         flying = probe.spin_until(lambda: probe.events('flying'), 5.0)
         assert flying
         start, duration = probe.events('flying')[0]['plan_start'], \
@@ -97,7 +97,7 @@ def test_frozen_mocap_falls_back_to_the_model_and_resumes(ros, tmp_path):
     probe = Probe('/clf', poses=False)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
-        assert len(probe.request(GOAL).poses) > 0
+        probe.plan(GOAL)
         probe.spin_until(lambda: probe.events('flying'), 5.0)
         probe.spin_for(1.0)
         n = len(probe.setpoints)
@@ -130,7 +130,7 @@ def test_a_cable_that_looks_slack_aborts_to_a_hold(ros, tmp_path, offset):
     fake = probe.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.vehicle, 20.0)
-        assert len(probe.request(GOAL).poses) > 0
+        probe.plan(GOAL)
         probe.spin_until(lambda: probe.events('flying'), 5.0)
         probe.spin_for(0.5)
         deadline = time.monotonic() + 3.0
@@ -169,7 +169,7 @@ def test_the_closed_loop_aborts_to_a_hold_over_dds(ros, tmp_path, params, knock,
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
         # The goal's hanging load is 5 cm inside the x fence in the second case.
-        assert len(probe.request((1.2, 0.0, 1.2)).poses) > 0, probe.statuses[-1:]
+        probe.plan((1.2, 0.0, 1.2))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None
                                 or probe.events('aborted'), 20.0)
         if knock is not None:
@@ -203,9 +203,10 @@ def test_on_the_mujoco_plant_knock_and_wind_are_answered_and_mocap_sees_the_tilt
         (m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z,
          m.pose.orientation.w))), qos_profile_sensor_data)
     try:
-        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load, 20.0), \
-            sim.output()
-        assert len(probe.request(GOAL).poses) > 0
+        # Its own subscription to the attitudes may be matched later than the probe's.
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load
+                                and len(attitudes) > 25, 20.0), sim.output()
+        probe.plan(GOAL)
         assert probe.spin_until(lambda: probe.events('flying'), 5.0)
         flying = probe.events('flying')[0]
         start, duration = flying['plan_start'], flying['plan_duration']

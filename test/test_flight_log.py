@@ -39,7 +39,7 @@ def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wai
     probe = Probe(ns)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
-        assert len(probe.request(goal).poses) > 0
+        probe.plan(goal)
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
         probe.spin_for(1.5 if wait_log else 0.0)  # the log keeps recording 1 s after arrival
         statuses = list(probe.statuses)
@@ -179,7 +179,7 @@ def test_kill_9_mid_flight_loses_at_most_about_a_second(ros, tmp_path):
     probe = Probe('/crash')
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
-        assert len(probe.request((1.0, 1.0, 1.0)).poses) > 0
+        probe.plan((1.0, 1.0, 1.0))
         assert probe.spin_until(lambda: len(probe.vehicle) > 0 and probe.vehicle[-1][1][0]
                                 > -0.2, 10.0)  # well into the flight
         planner.proc.send_signal(signal.SIGKILL)
@@ -245,7 +245,7 @@ def test_kill_9_in_the_first_second_leaves_a_recoverable_file(ros, tmp_path):
             probe = Probe('/early')
             try:
                 assert probe.spin_until(lambda p=probe: len(p.setpoints) > 5, 20.0)
-                assert len(probe.request((0.5, 0.5, 1.0)).poses) > 0
+                probe.plan((0.5, 0.5, 1.0))
                 probe.spin_for(delay)
                 planner.proc.send_signal(signal.SIGKILL)
                 planner.proc.wait(10)
@@ -286,7 +286,7 @@ def test_a_bad_log_dir_is_reported_and_flying_goes_on(ros, tmp_path, log_dir, re
         assert probe.spin_until(lambda: any(reason in s['reason'] for s in probe.statuses),
                                 20.0), planner.output()
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)  # mocap is flowing
-        assert len(probe.request((0.0, 0.0, 1.0)).poses) > 0
+        probe.plan((0.0, 0.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     finally:
         probe.destroy_node()
@@ -312,7 +312,7 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
     probe = Probe('/full')
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
-        assert len(probe.request((1.0, 1.0, 1.0)).poses) > 0
+        probe.plan((1.0, 1.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
         assert any('failed' in str(s.get('logging', '')) for s in probe.statuses)
         flight = [s for s in probe.setpoints if s[5] > 0]

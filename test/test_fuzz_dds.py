@@ -115,8 +115,7 @@ def test_random_requests_and_poses_never_stop_freeze_or_jump_the_stream(ros, tmp
         # Still a working planner: once only the real mocap is left, a sane request is flown.
         probe.spin_for(0.5)
         assert planner.alive(), f'{context}\n{planner.output()[-3000:]}'
-        flown = probe.request((0.5, -0.5, 1.2), timeout=15.0)
-        assert len(flown.poses) > 0, f'{probe.statuses[-3:]}; {context}'
+        probe.plan((0.5, -0.5, 1.2), timeout=15.0)
         assert probe.spin_until(lambda: probe.last_status(heartbeat=True)['stream']['ticks']
                                 > 0, 5.0)
         beat = probe.last_status(heartbeat=True)

@@ -40,7 +40,7 @@ def test_a_planned_flight_arrives_on_time_at_50_hz(system):
     probe, _, _ = system
     goal = (1.0, 1.0, 1.2)
     n0 = len(probe.setpoints)
-    path = probe.request(goal)
+    path = probe.plan(goal)
     assert len(path.poses) > 100
     end = path.poses[-1].pose.position
     assert math.dist((end.x, end.y, end.z), goal) <= 0.05
@@ -69,7 +69,7 @@ def test_a_start_pose_plans_without_flying(system):
     probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     before = probe.setpoints[-1][2]
     flights = len(probe.events('flying'))
-    path = probe.request((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.8))
+    path = probe.plan((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.8))
     first = path.poses[0].pose.position
     assert (first.x, first.y, first.z) == (-1.5, 1.5, 0.8) and len(path.poses) > 50
     probe.spin_for(0.3)
@@ -115,10 +115,10 @@ def test_preemption_keeps_the_stream_continuous(system):
     probe, _, _ = system
     probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     n0 = len(probe.setpoints)
-    probe.request((-1.0, 1.0, 1.5))
+    probe.plan((-1.0, 1.0, 1.5))
     first = probe.statuses[-1]['plan_id'] if probe.statuses else 0
     probe.spin_for(1.5)
-    probe.request((1.0, -1.0, 0.8))
+    probe.plan((1.0, -1.0, 0.8))
     assert probe.spin_until(lambda: probe.last_status(state='aborted') is not None, 5.0)
     aborted = probe.last_status(state='aborted')
     assert 'preempted' in aborted['reason'] and aborted['plan_id'] >= first
@@ -210,15 +210,8 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
             np.testing.assert_allclose(probe.setpoints[-1][2], starts[ns], atol=1e-3)
         for ns, probe in probes.items():
             # Four node processes on 2 cores: a planner can stall for ~0.3 s and refuse a
-            # request as 'mocap is stale' (docs/benchmarks.md, soak); ask again then.
-            for _ in range(3):
-                if len(probe.request(goals[ns]).poses) > 0:
-                    break
-                assert probe.spin_until(lambda p=probe: p.statuses and 'mocap is stale'
-                                        in p.statuses[-1]['reason'], 2.0), probe.statuses[-1:]
-                probe.spin_for(0.5)
-            else:
-                raise AssertionError(f'{ns}: every request refused')
+            # request as 'mocap is stale' (docs/benchmarks.md, soak); plan() asks again then.
+            probe.plan(goals[ns])
         for ns, probe in probes.items():
             others = [p for n, p in probes.items() if n != ns]
             # Four node processes on 2 cores: a 6 s flight can take much longer under load.
@@ -271,7 +264,7 @@ def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away
     probe, _, _ = system
     start, goal = (-1.5, 1.5, 0.8), (0.5, -0.5, 1.2)
     probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
-    paper = probe.request(goal, start=start)
+    paper = probe.plan(goal, start=start)
     assert abs(len(paper.poses) - 1 - _core_steps('psi_3d.yaml', start, goal)) <= 2
     import yaml
 
@@ -284,7 +277,7 @@ def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away
     other = Probe('/p')
     try:
         assert other.spin_until(lambda: len(other.setpoints) > 5, 20.0), coupled_node.output()
-        coupled = other.request(goal, start=start)
+        coupled = other.plan(goal, start=start)
         params = preset['swingfree_planner']['ros__parameters']
         expected = _core_steps('psi_coupled.yaml', start, goal,
                                max_swing_deg=params['max_swing_deg'],

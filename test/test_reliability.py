@@ -41,7 +41,7 @@ def test_poses_stamped_in_the_future_or_past_never_freeze_or_move_the_vehicle(ro
         assert beat['mocap_clock']['resyncs'] == 0
         assert 0.0 <= beat['mocap_age_s'] < 0.1  # still live, not frozen and not negative
         first = len(probe.setpoints)
-        assert len(probe.request((1.0, 1.0, 1.0)).poses) > 0
+        probe.plan((1.0, 1.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
         flown = probe.setpoints[first - 1:]
         assert max_step(flown) < 0.05  # 3 m/s * 20 ms is 6 cm; a jump would be metres
@@ -105,7 +105,7 @@ def test_both_nodes_exit_cleanly_mid_flight_and_the_log_is_readable(ros, tmp_pat
     probe = Probe('/sig', poses=False)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
-        assert len(probe.request((1.0, 1.0, 1.2)).poses) > 0
+        probe.plan((1.0, 1.0, 1.2))
         assert probe.spin_until(lambda: len(probe.events('flying')) > 0, 5.0)
         probe.spin_until(lambda: False, 1.0)  # a second into the flight
     finally:
