@@ -10,7 +10,8 @@ import numpy as np
 
 from .cli_args import ANGLE_DEG, POSITION, SPEED, number_arg, trial_arg
 from .defaults import ACTION_STEP_M_S2, CABLE_LENGTH_M, MAX_DURATION_S, MAX_SETTLE_S
-from .dynamics.models import SIMULATOR_NAMES, make_model
+from .dynamics.models import SIMULATOR_NAMES
+from .dynamics.planning_models import PLANNING_MODEL_NAMES, make_planning_model
 from .dynamics.state import LoadParams, make_state
 from .evaluation.trajectory_csv import write_trajectory_csv
 from .planning.actions import ActionGrid
@@ -48,6 +49,9 @@ def add_plan(sub) -> None:
                    help='aim at most this far along the way to the goal [m]; 0: at it')
     p.add_argument('--settle', type=number_arg(0.0, MAX_SETTLE_S), default=0.0,
                    help='fly the last stretch by a finite-horizon LQR this long [s]; 0: none')
+    p.add_argument('--planning-model', choices=PLANNING_MODEL_NAMES, default='paper',
+                   help="the model the planner predicts with: the paper's equations or the "
+                        "pendulum's (node parameter planning_model)")
     p.add_argument('--brute-force', action='store_true',
                    help='enumerate every action (slow reference)')
     p.add_argument('--out', type=Path, help='write the trajectory as CSV')
@@ -60,7 +64,8 @@ def cmd_plan(args) -> int:
     load = LoadParams(cable_length=args.cable_length)
     from .evaluation.experiments import make_simulator
     simulator = make_simulator(args.simulator, load, seed=args.seed)
-    planner = GreedyPlanner(value, ActionGrid(step=args.action_step), make_model('paper', load),
+    planner = GreedyPlanner(value, ActionGrid(step=args.action_step),
+                            make_planning_model(args.planning_model, load),
                             method='brute' if args.brute_force else 'exact',
                             max_swing_deg=args.max_swing_deg, goal_horizon_m=args.goal_horizon,
                             settle_s=args.settle)

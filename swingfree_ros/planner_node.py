@@ -25,7 +25,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from swingfree_core import __version__
 from swingfree_core.dynamics.estimation import MocapStateEstimator
 from swingfree_core.dynamics.mocap_clock import MocapClock
-from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.dynamics.state import STATE_DIM, LoadParams, P, V
 from swingfree_core.errors import ConfigError, SwingfreeError
 from swingfree_core.flight.events import FlightState, StatusEvent
@@ -90,7 +90,8 @@ class PlannerNode(Node):
         # exits with 2.
         self.value = load_psi_file(psi_file, p['psi_trial'])
         self.planner = GreedyPlanner(self.value, grid,
-                                     PaperModel(self.load, tau=1.0 / self.rate_hz),
+                                     make_planning_model(p['planning_model'], self.load,
+                                                         tau=1.0 / self.rate_hz),
                                      max_swing_deg=p['max_swing_deg'],
                                      goal_horizon_m=p['goal_horizon'],
                                      settle_s=p['settle_s'])

@@ -35,6 +35,8 @@ def run(argv, capsys):
     (['--start', '0', '0', '0', '--action-step', '0.07'], 'action step 0.07 does not divide'),
     (['--start', '0', '0', '0', '--swing', '90', '0'], 'argument --swing: 90 is out of range'),
     (['--start', '0', '0', '0', '--cable-length', '0'], 'argument --cable-length'),
+    (['--start', '0', '0', '0', '--planning-model', 'rk4'],
+     "argument --planning-model: invalid choice: 'rk4'"),
 ])
 def test_plan_arguments_out_of_range_give_one_line(capsys, argv, expected):
     code, line = run(['plan', '--psi', PSI] + argv, capsys)

@@ -247,16 +247,18 @@ def test_a_bad_psi_file_stops_the_node_with_one_line(ros, tmp_path):
                      'function has no maximum at the goal']
 
 
-def _core_steps(value_file, start, goal, **planner_args) -> int:
-    from swingfree_core.dynamics.models import PaperModel
+def _core_steps(value_file, start, goal, planning_model='paper', **planner_args) -> int:
+    """Steps of the plan the core planner makes (on its own planning model, as a node does)."""
+    from swingfree_core.dynamics.planning_models import make_planning_model
     from swingfree_core.planning.greedy import GreedyPlanner, rollout
     from swingfree_core.planning.psi_file import load_psi_file
     from swingfree_core.resources import params_dir
-    planner = GreedyPlanner(load_psi_file(params_dir() / value_file), model=PaperModel(),
+    model = make_planning_model(planning_model)
+    planner = GreedyPlanner(load_psi_file(params_dir() / value_file), model=model,
                             **planner_args)
     state = np.zeros((1, 10))
     state[0, :3] = np.subtract(start, goal)
-    return int(rollout(planner, PaperModel(), state).steps[0])
+    return int(rollout(planner, model, state).steps[0])
 
 
 def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away(system, ros,
@@ -291,10 +293,33 @@ def test_the_default_is_the_paper_planner_and_the_coupled_one_a_params_file_away
         assert coupled_node.stop() == 0, coupled_node.output()
 
 
+def test_planning_model_pendulum_plans_a_descent_with_the_pendulums_physics(ros, tmp_path):
+    """Descending 1.4 m under a 10 deg budget: the pendulum's equations (accelerating down
+    softens the pendulum) take 248 steps where the paper's take 213 (core figures)."""
+    start, goal = (-1.8, -1.8, 2.3), (1.5, 1.5, 0.9)
+    params = {'psi_file': 'psi_coupled.yaml', 'max_swing_deg': 10.0, 'settle_s': 1.2}
+    sim = NodeProcess('sim_vehicle', '/pm', {'initial_position': HOME}, tmp_path / 'sim.log')
+    node = NodeProcess('planner_node', '/pm', {**params, 'planning_model': 'pendulum'},
+                       tmp_path / 'planner.log')
+    probe = Probe('/pm')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), node.output()
+        steps = len(probe.plan(goal, start=start).poses) - 1
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        assert node.stop() == 0, node.output()
+    pendulum = _core_steps('psi_coupled.yaml', start, goal, 'pendulum', max_swing_deg=10.0,
+                           settle_s=1.2)
+    paper = _core_steps('psi_coupled.yaml', start, goal, max_swing_deg=10.0, settle_s=1.2)
+    assert abs(steps - pendulum) <= 2 and pendulum > paper + 20, (steps, pendulum, paper)
+
+
 @pytest.mark.parametrize('params, message', [
     ({'max_swing_deg': -1.0}, "parameter 'max_swing_deg' = -1 is out of range"),
     ({'goal_horizon': 'far'}, "parameter 'goal_horizon'"),
     ({'settle_s': 9.0}, "parameter 'settle_s' = 9 is out of range"),
+    ({'planning_model': 'rk4'}, "parameter 'planning_model'"),
     ({'psi_file': 'psi_none.yaml'}, 'psi_none.yaml: psi file not found'),
 ])
 def test_a_bad_budget_horizon_or_preset_stops_the_node_with_one_line(ros, tmp_path, params,

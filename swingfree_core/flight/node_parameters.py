@@ -8,6 +8,7 @@ Ranges keep every plan bounded in time and memory before it starts: at most
 from __future__ import annotations
 
 from .. import defaults as d
+from ..dynamics.planning_models import PLANNING_MODEL_NAMES
 from ..dynamics.vehicle import TrackingGains
 from ..parameter_specs import Param
 
@@ -72,6 +73,11 @@ PLANNER_PARAMETERS = {
                            'stretch to rest, where it stays within the action limits and the '
                            "swing budget; 0: none (the paper's rule) [s]", minimum=0.0,
                       maximum=d.MAX_SETTLE_S),
+    'planning_model': Param('paper', "the model plans predict with: paper (the paper's "
+                                     "equations, in which accelerating down stiffens the "
+                                     "pendulum); pendulum (the pendulum's equations, in which it "
+                                     'softens it, as on a real vehicle)', 'str',
+                            choices=PLANNING_MODEL_NAMES),
     'swing_feedback_gain': Param(d.SWING_FEEDBACK_GAIN, 'closed loop: how much of the measured '
                                  "swing's disagreement with the model's prediction is taken in "
                                  'each tick; 1: every measurement as it is', minimum=0.001,

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
+from ..dynamics.protocol import Dynamics
 from .settle import linearize
 
 __all__ = ['ReferenceGovernor', 'GOVERNOR_HORIZON_S', 'GOVERNED_FRACTION', 'FALLBACK_POINTS']
@@ -61,12 +62,13 @@ class ReferenceGovernor:
     Parameters
     ----------
     weight_terms : the value's quadratic form ``V = sum w s_i s_j`` as ``(i, j, w)``
-    model : the planning model (linearized at hover)
+    model : the planning model, for its load and step (any of them linearizes at hover to
+        the paper model's linear pendulum, which the prediction uses)
     budget_deg : the swing budget [deg]; the governor plans for ``GOVERNED_FRACTION`` of it
     horizon_s : prediction horizon [s]
     """
 
-    def __init__(self, weight_terms, model: PaperModel, budget_deg: float,
+    def __init__(self, weight_terms, model: Dynamics, budget_deg: float,
                  horizon_s: float = GOVERNOR_HORIZON_S) -> None:
         self.level2 = (GOVERNED_FRACTION * math.radians(budget_deg)) ** 2
         self._by_state, self._by_aim, self._swing_rows = _responses(

@@ -114,7 +114,7 @@ class GreedyPlanner:
         """The aim of a planner whose value has these weight terms (None: no governor)."""
         governor = None
         if self._budget2 is not None and terms is not None and \
-                isinstance(self.model, PaperModel):
+                getattr(self.model, 'is_affine', False):
             governor = ReferenceGovernor(terms, self.model, self.max_swing_deg)
         return GoalAim.of(self.goal_horizon_m, self.max_swing_deg, governor)
 
@@ -178,7 +178,7 @@ class GreedyPlanner:
         started = time.monotonic()
         value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
             else self.value
-        model = self.model if isinstance(self.model, PaperModel) else PaperModel()
+        model = self.model if hasattr(self.model, 'affine_one') else PaperModel()
         state = [-2.0, -2.0, 1.0, 1.0, 1.0, 0.0, 0.2, -0.2, 0.5, 0.5]
         GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
         return time.monotonic() - started
