@@ -12,15 +12,16 @@ from pathlib import Path
 import numpy as np
 
 from swingfree_core.dynamics.models import make_model
+from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 
 
-def fly(value, budget, horizon, settle, simulator, seed):
-    planner = GreedyPlanner(value, max_swing_deg=budget, goal_horizon_m=horizon,
-                            settle_s=settle)
+def fly(value, budget, horizon, settle, planning_model, simulator, seed):
+    planner = GreedyPlanner(value, model=make_planning_model(planning_model),
+                            max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
     start = np.zeros((1, 10))
     start[0, :3] = (-20.0, -20.0, 15.0)
     result = rollout(planner, make_model(simulator, seed=seed), start)
@@ -32,12 +33,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--trials', type=int, default=100)
     args = ap.parse_args()
-    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0),
-             'coupled, 15 deg, 1.2 s settle': (load_psi_file(PARAMS / 'psi_coupled.yaml'),
-                                               15.0, 0.0, 1.2)}
+    coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
+    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0, 'paper'),
+             'coupled, 15 deg, 1.2 s settle': (coupled, 15.0, 0.0, 1.2, 'paper'),
+             'coupled, 15 deg, 1.2 s settle, pendulum planning model':
+                 (coupled, 15.0, 0.0, 1.2, 'pendulum')}
     out = {}
-    for name, (value, budget, horizon, settle) in cases.items():
-        runs = [fly(value, budget, horizon, settle, 'noisy', seed)
+    for name, (value, budget, horizon, settle, planning_model) in cases.items():
+        runs = [fly(value, budget, horizon, settle, planning_model, 'noisy', seed)
                 for seed in range(args.trials)]
         reached = [r for r in runs if r[0]]
         out[name] = {
@@ -47,7 +50,7 @@ def main() -> None:
             'noisy_max_swing_deg_worst': float(np.max([r[2] for r in runs])),
             **{f'{sim}_{key}': figure for sim in ('paper', 'pendulum') for key, figure in zip(
                 ('reached', 'arrival_s', 'max_swing_deg'),
-                fly(value, budget, horizon, settle, sim, 0))}}
+                fly(value, budget, horizon, settle, planning_model, sim, 0))}}
     print(json.dumps(out, indent=1))
 
 

@@ -1,5 +1,7 @@
 # The coupled planner (docs/method.md, "Beyond the paper's planner"): the coupled value
-# function under a 10 deg swing budget, aiming at most 6 m ahead, with a 1.2 s terminal settle.
+# function under a 10 deg swing budget, the aim chosen by its governor, with a 1.2 s terminal
+# settle. It predicts with the paper's equations; planning_model: pendulum predicts with the
+# pendulum's (README, parameters).
 # Everything else as in planner.yaml, whose defaults are the paper's planner.
 #   ros2 run swingfree_ros planner_node --ros-args --params-file params/planner_coupled.yaml
 swingfree_planner:

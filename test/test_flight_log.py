@@ -458,7 +458,8 @@ def test_the_logged_markers_show_the_load_swinging(clean_flight):
     # The load swings during the move and settles after it: a replay shows both.
     assert swing.max() > 2.0 and swing[-5:].max() < 0.5 * swing.max()
     # Each marker frame shows poses the node received: vehicle and load are exactly poses
-    # logged (stamped) in the 0.1 s before the marker was.
+    # logged (stamped) in the 0.5 s before the marker was (at 100 Hz mocap that is usually
+    # the last 10 ms; a loaded 2-core machine has stalled a node for 0.3 s).
     for body, marker_id in (('vehicle', 0), ('load', 2)):
         poses = logged[f'{ns}/{body}/pose']
         stamps = np.array([t for t, _ in poses])
@@ -468,7 +469,7 @@ def test_the_logged_markers_show_the_load_swinging(clean_flight):
             (marker,) = [m for m in msg.markers if m.id == marker_id]
             shown = np.array([marker.pose.position.x, marker.pose.position.y,
                               marker.pose.position.z])
-            recent = (stamps <= t + 1e-6) & (stamps >= t - 0.1)
+            recent = (stamps <= t + 1e-6) & (stamps >= t - 0.5)
             assert np.any(np.all(points[recent] == shown, axis=1)), (body, t)
 
 

@@ -4,7 +4,8 @@ maximum swing of every method.
 * the paper preset: the greedy policy of the paper's psi (``params/psi_3d.yaml``, its mean);
 * the coupled planner (``params/psi_coupled.yaml``) at several swing budgets, with the
   preset's terminal settle (and, without a budget, whose governor chooses the aim, a goal
-  horizon);
+  horizon); on the simulators with the pendulum's physics, also with the pendulum planning
+  model (``planning_model: pendulum``);
 * DP, ZV, ZVD, cubic and minimum jerk at several durations.
 
 A greedy plan's arrival time is when the arrival rule first holds; a fixed-duration baseline
@@ -23,6 +24,7 @@ import numpy as np
 
 from ..defaults import MAX_DURATION_S
 from ..dynamics.models import PaperModel
+from ..dynamics.planning_models import make_planning_model
 from ..dynamics.state import LoadParams, swing_deg
 from ..errors import ConfigError
 from ..planning.arrival import ArrivalRule
@@ -33,7 +35,7 @@ from .baselines import cubic, dp_lqr, execute, minimum_jerk, shaped, zv_shaper, 
 from .experiments import hold, make_simulator, start_states
 
 __all__ = ['FrontCase', 'front_case', 'BUDGETS_DEG', 'DURATIONS_S', 'BASELINES',
-           'front_verdict']
+           'COUPLED_METHODS', 'front_verdict']
 
 #: Budgets of the coupled planner [deg]; 0 is none.
 BUDGETS_DEG = (0.0, 15.0, 12.0, 10.0, 8.0, 6.0, 4.0)
@@ -49,6 +51,10 @@ BASELINES = ('DP', 'ZV', 'ZVD', 'cubic', 'minimum jerk')
 #: settle [s], the preset's.
 UNBUDGETED_GOAL_HORIZON_M = 6.0
 COUPLED_SETTLE_S = 1.2
+#: The coupled planner's rows by planning model; the second only on the simulators whose
+#: physics is the pendulum's (PENDULUM_PHYSICS).
+COUPLED_METHODS = {'coupled': 'paper', 'coupled, pendulum model': 'pendulum'}
+PENDULUM_PHYSICS = ('pendulum', 'mujoco')
 
 
 @dataclass(frozen=True)
@@ -94,13 +100,13 @@ def _row(case: FrontCase, method: str, setting: float, reached, arrival, max_swi
 
 
 def _greedy(case: FrontCase, method: str, value, budget: float, horizon: float,
-            settle: float, starts, sim_factory, load) -> dict:
+            settle: float, starts, sim_factory, load, planning_model: str = 'paper') -> dict:
     arrival_rule = ArrivalRule.for_load(load)
     reached, arrival, max_swing, residual = [], [], [], []
     for n, start in enumerate(starts):
         sim = sim_factory(n)
-        planner = GreedyPlanner(value, FINE_GRID, PaperModel(load), max_swing_deg=budget,
-                                goal_horizon_m=horizon, settle_s=settle)
+        planner = GreedyPlanner(value, FINE_GRID, make_planning_model(planning_model, load),
+                                max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
         result = rollout(planner, sim, start[None], MAX_DURATION_S, arrival_rule)
         states, _ = result.trajectory(0)
         reached.append(bool(result.reached[0]))
@@ -139,10 +145,13 @@ def front_case(case: FrontCase) -> list[dict]:
     rows = [_greedy(case, 'paper preset', ValueFunction(case.paper_psi), 0.0, 0.0, 0.0,
                     starts, sim_factory, load)]
     coupled = CoupledValue(case.coupled_psi)
-    for budget in case.budgets:
-        horizon = case.unbudgeted_goal_horizon_m if budget == 0.0 else 0.0
-        rows.append(_greedy(case, 'coupled', coupled, budget, horizon, case.settle_s, starts,
-                            sim_factory, load))
+    for method, planning_model in COUPLED_METHODS.items():
+        if planning_model != 'paper' and case.simulator not in PENDULUM_PHYSICS:
+            continue
+        for budget in case.budgets:
+            horizon = case.unbudgeted_goal_horizon_m if budget == 0.0 else 0.0
+            rows.append(_greedy(case, method, coupled, budget, horizon, case.settle_s, starts,
+                                sim_factory, load, planning_model))
     for name in BASELINES:
         for duration in DURATIONS_S[case.start_set]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)
@@ -175,7 +184,7 @@ def front_verdict(rows: list[dict], against=('DP', 'ZVD')) -> list[dict]:
     coupled planner swings no more."""
     out = []
     for row in rows:
-        if row['method'] != 'coupled' or row['arrival_time_s'] is None:
+        if row['method'] not in COUPLED_METHODS or row['arrival_time_s'] is None:
             continue
         same = [r for r in rows if r['start_set'] == row['start_set']
                 and r['simulator'] == row['simulator']]

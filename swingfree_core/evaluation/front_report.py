@@ -9,13 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from .disturbance_report import fmt
-from .front import BASELINES, FrontCase, front_verdict, run_front
+from .front import BASELINES, COUPLED_METHODS, FrontCase, front_verdict, run_front
 
 __all__ = ['front_report', 'front_cases', 'render_front']
 
 #: Trials per case: random start sets and the noisy simulator average over these.
 TRIALS = {'random': 20, 'noisy': 20, 'mujoco': 4}
-MARKERS = {'paper preset': ('*', 'k'), 'coupled': ('o', 'tab:red'), 'DP': ('s', 'tab:blue'),
+MARKERS = {'paper preset': ('*', 'k'), 'coupled': ('o', 'tab:red'),
+           'coupled, pendulum model': ('D', 'tab:orange'), 'DP': ('s', 'tab:blue'),
            'ZV': ('^', 'tab:green'), 'ZVD': ('v', 'tab:olive'), 'cubic': ('x', 'tab:gray'),
            'minimum jerk': ('+', 'tab:purple')}
 
@@ -35,7 +36,7 @@ def front_cases(start_sets, simulators, paper_psi, coupled_psi, seed: int = 0,
 
 
 def _label(row: dict) -> str:
-    if row['method'] == 'coupled':
+    if row['method'] in COUPLED_METHODS:
         return 'no budget' if row['setting'] == 0 else f"{row['setting']:g} deg"
     if row['method'] == 'paper preset':
         return ''
@@ -82,7 +83,10 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
     lines = ['# Time against swing, every method (`swingfree evaluate --experiment front`)', '',
              'Arrival time and max swing are means over the trials that arrived; the '
              "coupled planner at each swing budget (with the preset's 1.2 s terminal settle; "
-             'without a budget, a 6 m goal horizon), the baselines at each duration.', '']
+             'without a budget, a 6 m goal horizon), the baselines at each duration. '
+             "On the simulators with the pendulum's physics the coupled planner runs twice: "
+             "predicting with the paper's equations (`coupled`) and with the pendulum's "
+             '(`coupled, pendulum model`, `planning_model: pendulum`).', '']
     for sim in simulators:
         png = out / f'front_{sim}.png'
         _plot(png, rows, sim, start_sets)
@@ -101,11 +105,11 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
     lines += ['## The coupled planner against DP and ZVD at its own arrival time', '',
               'Their max swing interpolated between durations at which every trial arrived '
               '(- where the time is outside that range).', '',
-              '| simulator | start | budget | arrival [s] | coupled [deg] | DP [deg] | '
-              'ZVD [deg] | no more swing |', '|---|---|---|---|---|---|---|---|']
+              '| simulator | start | planner | budget | arrival [s] | max swing [deg] | '
+              'DP [deg] | ZVD [deg] | no more swing |', '|---|---|---|---|---|---|---|---|---|']
     for v in verdict:
         answer = {True: 'yes', False: '**no**', None: '-'}[v['no_more_swing']]
-        lines.append(f"| {v['simulator']} | {v['start_set']} | {_label(v)} | "
+        lines.append(f"| {v['simulator']} | {v['start_set']} | {v['method']} | {_label(v)} | "
                      f"{fmt(v['arrival_time_s'])} | {fmt(v['max_swing_deg'])} | "
                      f"{fmt(v['DP'])} | {fmt(v['ZVD'])} | {answer} |")
     (out / 'front.md').write_text('\n'.join(lines) + '\n')
