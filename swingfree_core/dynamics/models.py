@@ -33,11 +33,19 @@ def _integrate_vehicle(states: np.ndarray, actions: np.ndarray, tau: float):
 @numba.njit(cache=True)
 def _affine(state, tau, length, g):
     """:meth:`PaperModel.affine_one` (the same arithmetic as :meth:`PaperModel.step`)."""
-    phi, theta, phi_d, theta_d = state[6], state[7], state[8], state[9]
+    phi, theta = state[6], state[7]
     sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
     m_phi = (st * sp / length, -cp / length, ct * sp / length)
     m_theta = (-ct * cp / length, 0.0, cp * st / length)
-    acc_phi, acc_theta = -g * m_phi[2], -g * m_theta[2]
+    return held_swing_step(state, tau, m_phi, m_theta, -g * m_phi[2], -g * m_theta[2])
+
+
+@numba.njit(cache=True)
+def held_swing_step(state, tau, m_phi, m_theta, acc_phi, acc_theta):
+    """``c`` (10,), ``B`` (10, 3) of one step whose angular accelerations, held over it, are
+    ``acc + m . a`` [rad/s^2] (``m_phi``, ``m_theta``: 3-tuples); the vehicle a double
+    integrator."""
+    phi, theta, phi_d, theta_d = state[6], state[7], state[8], state[9]
     h = 0.5 * tau * tau
     c = np.empty(10)
     B = np.zeros((10, 3))

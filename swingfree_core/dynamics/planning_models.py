@@ -20,7 +20,7 @@ import numpy as np
 
 from ..defaults import TAU_S
 from ..errors import ConfigError
-from .models import PaperModel, PendulumModel, _integrate_vehicle
+from .models import PaperModel, PendulumModel, _integrate_vehicle, held_swing_step
 from .state import ETA, ETA_DOT, STATE_DIM, LoadParams, P, V
 
 __all__ = ['PendulumStepModel', 'PLANNING_MODEL_NAMES', 'make_planning_model']
@@ -38,24 +38,7 @@ def _affine(state, tau, length, g):
     m_theta = (-ct / (length * cp), 0.0, -st / (length * cp))
     acc_phi = -sp * cp * theta_d * theta_d + g * m_phi[2]
     acc_theta = 2.0 * (sp / cp) * phi_d * theta_d + g * m_theta[2]
-    h = 0.5 * tau * tau
-    c = np.empty(10)
-    B = np.zeros((10, 3))
-    for i in range(3):
-        c[i] = state[i] + tau * state[3 + i]
-        c[3 + i] = state[3 + i]
-        B[i, i] = h
-        B[3 + i, i] = tau
-    c[6] = phi + tau * phi_d + h * acc_phi
-    c[7] = theta + tau * theta_d + h * acc_theta
-    c[8] = phi_d + tau * acc_phi
-    c[9] = theta_d + tau * acc_theta
-    for i in range(3):
-        B[6, i] = h * m_phi[i]
-        B[7, i] = h * m_theta[i]
-        B[8, i] = tau * m_phi[i]
-        B[9, i] = tau * m_theta[i]
-    return c, B
+    return held_swing_step(state, tau, m_phi, m_theta, acc_phi, acc_theta)
 
 
 class PendulumStepModel:
