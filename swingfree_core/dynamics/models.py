@@ -30,6 +30,24 @@ def _integrate_vehicle(states: np.ndarray, actions: np.ndarray, tau: float):
     return p + tau * v + 0.5 * tau * tau * actions, v + tau * actions
 
 
+def held_step(states, actions, tau: float, swing_acceleration) -> np.ndarray:
+    """Next states (broadcast shape, last axis 10) of a step of ``tau`` [s] over which the
+    action and the angular accelerations ``swing_acceleration(states, actions)`` (..., 2)
+    [rad/s^2], taken at the step's start, are held."""
+    states = np.asarray(states, float)
+    actions = np.asarray(actions, float)
+    p, v = _integrate_vehicle(states, actions, tau)
+    shape = p.shape[:-1]
+    states = np.broadcast_to(states, shape + (STATE_DIM,))
+    acc = swing_acceleration(states, np.broadcast_to(actions, shape + (3,)))
+    eta, eta_dot = states[..., ETA], states[..., ETA_DOT]
+    out = np.empty(shape + (STATE_DIM,))
+    out[..., P], out[..., V] = p, v
+    out[..., ETA] = eta + tau * eta_dot + 0.5 * tau * tau * acc
+    out[..., ETA_DOT] = eta_dot + tau * acc
+    return out
+
+
 @numba.njit(cache=True)
 def _affine(state, tau, length, g):
     """:meth:`PaperModel.affine_one` (the same arithmetic as :meth:`PaperModel.step`)."""
@@ -116,19 +134,8 @@ class PaperModel:
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Next states, shape broadcast(states[..., :], actions[..., :]) with last axis 10."""
-        states = np.asarray(states, float)
-        actions = np.asarray(actions, float)
-        tau = self.tau
-        p, v = _integrate_vehicle(states, actions, tau)
-        eta, eta_dot = states[..., ETA], states[..., ETA_DOT]
-        acc = self.swing_acceleration(eta, actions)
-        eta_next = eta + tau * eta_dot + 0.5 * tau * tau * acc
-        eta_dot_next = eta_dot + tau * acc
-        shape = np.broadcast_shapes(p.shape, eta_next.shape[:-1] + (3,))[:-1]
-        out = np.empty(shape + (STATE_DIM,))
-        out[..., P], out[..., V] = p, v
-        out[..., ETA], out[..., ETA_DOT] = eta_next, eta_dot_next
-        return out
+        return held_step(states, actions, self.tau,
+                         lambda s, a: self.swing_acceleration(s[..., ETA], a))
 
 
 class PendulumModel:

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..defaults import TAU_S
 from ..errors import ConfigError
-from .models import PaperModel, PendulumModel, _integrate_vehicle, held_swing_step
-from .state import ETA, ETA_DOT, STATE_DIM, LoadParams, P, V
+from .models import PaperModel, PendulumModel, held_step, held_swing_step
+from .state import LoadParams
 
 __all__ = ['PendulumStepModel', 'PLANNING_MODEL_NAMES', 'make_planning_model']
 
@@ -69,20 +69,7 @@ class PendulumStepModel:
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Next states, same contract as :meth:`PaperModel.step`."""
-        states = np.asarray(states, float)
-        actions = np.asarray(actions, float)
-        tau = self.tau
-        p, v = _integrate_vehicle(states, actions, tau)
-        shape = p.shape[:-1]
-        states = np.broadcast_to(states, shape + (STATE_DIM,))
-        acc = self.swing_acceleration(states, np.broadcast_to(actions, shape + (3,)))
-        eta, eta_dot = states[..., ETA], states[..., ETA_DOT]
-        eta_next = eta + tau * eta_dot + 0.5 * tau * tau * acc
-        eta_dot_next = eta_dot + tau * acc
-        out = np.empty(shape + (STATE_DIM,))
-        out[..., P], out[..., V] = p, v
-        out[..., ETA], out[..., ETA_DOT] = eta_next, eta_dot_next
-        return out
+        return held_step(states, actions, self.tau, self.swing_acceleration)
 
 
 
