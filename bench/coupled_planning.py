@@ -1,9 +1,10 @@
 """Planning cost of the coupled planner and its swing budget, side by side with the paper
 preset in the same run.
 
-* one 750-step-capped plan from (-2,-2,1) on the paper model (``rollout``), for the paper
-  preset, the coupled value without a budget, and with budgets of 10 and 6 deg (the coupled
-  ones with the preset's 1.2 s settle);
+* one 750-step-capped plan from (-2,-2,1) on the planner's own planning model (``rollout``,
+  as a node plans), for the paper preset, the coupled value without a budget, and with
+  budgets of 10 and 6 deg (the coupled ones with the preset's 1.2 s settle), and under 10 deg
+  with the pendulum planning model;
 * one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
   the per-tick cost of the policy, and of it the budget's governor alone;
 * one plan from (-20,-20,15) with the 15 deg budget and the settle, and one that takes all
@@ -22,28 +23,30 @@ from pathlib import Path
 
 import numpy as np
 
-from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
-CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0),
-         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2),
-         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2),
-         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 0.0, 1.2)}
+CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0, 'paper'),
+         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2, 'paper'),
+         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2, 'paper'),
+         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 0.0, 1.2, 'paper'),
+         'coupled, 10 deg, pendulum planning model': ('psi_coupled.yaml', 10.0, 0.0, 1.2,
+                                                      'pendulum')}
 
 
 def planner(name: str) -> GreedyPlanner:
-    file, budget, horizon, settle = CASES[name]
-    return GreedyPlanner(load_psi_file(PARAMS / file), max_swing_deg=budget,
-                         goal_horizon_m=horizon, settle_s=settle)
+    file, budget, horizon, settle, planning_model = CASES[name]
+    return GreedyPlanner(load_psi_file(PARAMS / file), model=make_planning_model(planning_model),
+                         max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
 
 
 def plan_ms(p: GreedyPlanner, start) -> tuple[float, np.ndarray]:
     state = np.zeros((1, 10))
     state[0, :3] = start
     t0 = time.perf_counter()
-    result = rollout(p, PaperModel(), state)
+    result = rollout(p, p.model, state)
     return 1e3 * (time.perf_counter() - t0), result.trajectory(0)[0]
 
 
