@@ -1,9 +1,9 @@
 """The coupled preset flown in closed loop (the node's law, without ROS) on the tracking
 vehicle and on the MuJoCo quadrotor, nominal and with a 40 deg/s knock at 3 s, from
-(-2,-2,1) (or ``--start``) to (0,0,1), against the paper preset: arrival, max swing, residual
-swing.
+(-2,-2,1) (or each ``--start``) to (0,0,1), against the paper preset: arrival, max swing,
+residual swing.
 
-    python bench/coupled_closed_loop.py [--start X Y Z]
+    python bench/coupled_closed_loop.py [--start X Y Z [X Y Z ...]]
 """
 
 import argparse
@@ -34,20 +34,26 @@ def planners() -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument('--start', type=float, nargs=3, default=(-2.0, -2.0, 1.0), metavar='M')
-    start = tuple(ap.parse_args().start)
+    ap.add_argument('--start', type=float, nargs='+', default=[-2.0, -2.0, 1.0], metavar='M',
+                    help='start positions [m], three numbers each')
+    args = ap.parse_args()
+    if len(args.start) % 3:
+        ap.error('--start takes three numbers per start')
+    starts = [tuple(args.start[i:i + 3]) for i in range(0, len(args.start), 3)]
     rows = []
-    for plant in ('point', 'mujoco'):
-        for case in ('nominal', 'knock 40 deg/s at 3 s'):
-            dist = dataclasses.replace(Disturbances() if case == 'nominal' else CASES[case],
-                                       plant=plant)
-            for name, planner in planners().items():
-                r = fly_waypoints(planner, start, [np.array([0.0, 0.0, 1.0])],
-                                  'closed_loop', dist)[0]
-                rows.append({'plant': plant, 'case': case, 'planner': name,
-                             'arrival_s': r.arrival_time_s and round(r.arrival_time_s, 2),
-                             'max_swing_deg': round(r.max_swing_deg, 2),
-                             'residual_swing_deg': round(r.residual_swing_deg, 2)})
+    for start in starts:
+        for plant in ('point', 'mujoco'):
+            for case in ('nominal', 'knock 40 deg/s at 3 s'):
+                dist = dataclasses.replace(Disturbances() if case == 'nominal' else CASES[case],
+                                           plant=plant)
+                for name, planner in planners().items():
+                    r = fly_waypoints(planner, start, [np.array([0.0, 0.0, 1.0])],
+                                      'closed_loop', dist)[0]
+                    rows.append({'start': list(start), 'plant': plant, 'case': case,
+                                 'planner': name,
+                                 'arrival_s': r.arrival_time_s and round(r.arrival_time_s, 2),
+                                 'max_swing_deg': round(r.max_swing_deg, 2),
+                                 'residual_swing_deg': round(r.residual_swing_deg, 2)})
     print(json.dumps(rows, indent=1))
 
 
