@@ -72,7 +72,6 @@ class PendulumStepModel:
         return held_step(states, actions, self.tau, self.swing_acceleration)
 
 
-
 def make_planning_model(name: str, load: LoadParams = LoadParams(), tau: float = TAU_S):
     """The model a planner predicts with: ``paper`` (:class:`PaperModel`, the paper's
     equations) or ``pendulum`` (:class:`PendulumStepModel`)."""
