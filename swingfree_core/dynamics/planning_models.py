@@ -30,7 +30,7 @@ PLANNING_MODEL_NAMES = ('paper', 'pendulum')
 
 
 @numba.njit(cache=True)
-def _affine(state, tau, length, g, vertical_swing):
+def _affine(state, tau, length, g):
     """:meth:`PendulumStepModel.affine_one`: ``c`` (10,), ``B`` (10, 3)."""
     phi, theta, phi_d, theta_d = state[6], state[7], state[8], state[9]
     sp, cp, st, ct = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
@@ -38,9 +38,6 @@ def _affine(state, tau, length, g, vertical_swing):
     m_theta = (-ct / (length * cp), 0.0, -st / (length * cp))
     acc_phi = -sp * cp * theta_d * theta_d + g * m_phi[2]
     acc_theta = 2.0 * (sp / cp) * phi_d * theta_d + g * m_theta[2]
-    if not vertical_swing:  # gravity stays; the vertical acceleration's share goes
-        m_phi = (m_phi[0], m_phi[1], 0.0)
-        m_theta = (m_theta[0], m_theta[1], 0.0)
     return held_swing_step(state, tau, m_phi, m_theta, acc_phi, acc_theta)
 
 
@@ -50,45 +47,25 @@ class PendulumStepModel:
     Agrees with :class:`~.models.PaperModel` to first order about hover (the same linear
     pendulum, so the same governor and settle), and with the pendulum model's RK4 step to
     ``O(tau^2)`` in the angles. Affine in the action (``is_affine``).
-
-    ``vertical_swing`` False drops the vertical acceleration's share of the angular
-    accelerations (gravity's stays): the prediction the greedy value chooses on
-    (:attr:`value_model`). The value was learned where that share is second order, so it
-    cannot weigh it, and the greedy law would pump the swing with vertical acceleration,
-    which an autopilot carries out late: on the MuJoCo plant knocked flights then took
-    9-10 s to arrive. The swing budget keeps the whole prediction (``docs/method.md``).
     """
 
     is_affine = True
     name = 'pendulum_step'
 
-    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU_S,
-                 vertical_swing: bool = True) -> None:
+    def __init__(self, load: LoadParams = LoadParams(), tau: float = TAU_S) -> None:
         self.load = load
         self.tau = tau
-        self.vertical_swing = bool(vertical_swing)
         self._pendulum = PendulumModel(load, tau)
-
-    @property
-    def value_model(self) -> 'PendulumStepModel':
-        """The prediction the greedy value chooses on: this one without the vertical
-        acceleration's share of the swing."""
-        if not self.vertical_swing:
-            return self
-        return PendulumStepModel(self.load, self.tau, vertical_swing=False)
 
     def swing_acceleration(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Load angle accelerations [rad/s^2], shape (..., 2), of full states (..., 10)."""
-        if not self.vertical_swing:
-            actions = np.asarray(actions, float).copy()
-            actions[..., 2] = 0.0
         return self._pendulum.swing_acceleration(states, actions)
 
     def affine_one(self, state) -> tuple[np.ndarray, np.ndarray]:
         """``c`` (10,) and ``B`` (10, 3) with ``step(state, a) == c + B a`` (compiled, for
         one state; tested against :meth:`step`)."""
         return _affine(np.asarray(state, float), self.tau, self.load.cable_length,
-                       self.load.gravity, self.vertical_swing)
+                       self.load.gravity)
 
     def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
         """Next states, same contract as :meth:`PaperModel.step`."""

@@ -85,8 +85,6 @@ class GreedyPlanner:
         self.value = value
         self.grid = grid
         self.model: Dynamics = model if model is not None else PaperModel()
-        #: What the value chooses on; the budget and the plan's next state use ``model``.
-        self.value_model: Dynamics = getattr(self.model, 'value_model', self.model)
         self.method = method
         self.max_swing_deg = float(max_swing_deg)
         self._budget2 = math.radians(max_swing_deg) ** 2 if max_swing_deg > 0 else None
@@ -151,7 +149,7 @@ class GreedyPlanner:
         else:
             aimed = np.concatenate([aim.aimed(s[None]) for aim, s in zip(aims, states)])
         solve = exact_grid_argmax if self.method == 'exact' else brute_force_argmax
-        idx = solve(value, self.grid, self.value_model, aimed)
+        idx = solve(value, self.grid, self.model, aimed)
         if self._budget2 is not None:
             idx = self._within_budget(value, states, aimed, idx, aims)
         return self.grid.values(idx)
@@ -166,8 +164,7 @@ class GreedyPlanner:
             one = ValueFunction(value.psi[n]) if isinstance(value, PsiBatch) else value
             if self.method == 'brute':
                 idx[n] = brute_force_budget_argmax(one, self.grid, self.model, aimed[n],
-                                                   math.radians(self.max_swing_deg),
-                                                   value_model=self.value_model)[0]
+                                                   math.radians(self.max_swing_deg))[0]
             else:  # it aims from the state itself
                 aim = self.aim if aims is None else aims[n]
                 idx[n] = self._solve_one(states[n], terms_array(one.weight_terms), aim)[0]
@@ -203,9 +200,7 @@ class GreedyPlanner:
                 [float(x) for x in state[3:]]
         c, B = self.model.affine_one(state)  # type: ignore[attr-defined]
         lower, step = self._lower_array, self.grid.step
-        B_value = B if self.value_model is self.model else \
-            self.value_model.affine_one(state)[1]  # type: ignore[attr-defined]
-        Qu, u = quadratic_from_affine(c, B_value, terms, lower, step)
+        Qu, u = quadratic_from_affine(c, B, terms, lower, step)
         idx = exact_grid_argmax_one(Qu, u, self._counts)
         if self._budget2 is not None:
             # Beyond the budget (a start, a knock, model error) the swing may not grow: the

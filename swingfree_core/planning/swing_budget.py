@@ -319,18 +319,15 @@ def effective_budget2(state, budget2: float, omega2: float) -> float:
 
 
 def brute_force_budget_argmax(value, grid, model, state, max_swing_rad: float,
-                              hold_own_swing: bool = True, value_model=None):
+                              hold_own_swing: bool = True):
     """Reference for one state: every grid action stepped through ``model``; the best value
-    (of the next state through ``value_model``, default ``model``) among those within the
-    budget (:func:`effective_budget2` unless ``hold_own_swing`` is False), else the least
-    ``C + eps q``. Returns (index, feasible)."""
-    value_model = model if value_model is None else value_model
+    among those within the budget (:func:`effective_budget2` unless ``hold_own_swing`` is
+    False), else the least ``C + eps q``. Returns (index, feasible)."""
     actions = np.concatenate(list(grid.chunks(1 << 20)))
     nxt = model.step(np.asarray(state, float)[None, :], actions)
     omega2 = model.load.gravity / model.load.cable_length
     amp2 = swing_amplitude_sq(nxt, omega2)
-    values = value(nxt if value_model is model else
-                   value_model.step(np.asarray(state, float)[None, :], actions))
+    values = value(nxt)
     budget2 = max_swing_rad ** 2
     if hold_own_swing:
         budget2 = effective_budget2(np.asarray(state, float), budget2, omega2)
@@ -339,8 +336,7 @@ def brute_force_budget_argmax(value, grid, model, state, max_swing_rad: float,
         k = int(np.argmax(np.where(feasible, values, -np.inf)))
     else:
         c, B = (np.array(m, float) for m in model.affine_one(state))
-        B_value = np.array(value_model.affine_one(state)[1], float)
-        Qu, u = quadratic_from_affine(c, B_value, terms_array(value.weight_terms), grid.lower,
+        Qu, u = quadratic_from_affine(c, B, terms_array(value.weight_terms), grid.lower,
                                       grid.step)
         K, _, _ = budget_quadratic(c, B, grid.lower, grid.step, omega2)
         # q = (value at the unconstrained optimum) - V, so C + eps q ranks as C - eps V.
