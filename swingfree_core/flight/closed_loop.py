@@ -87,7 +87,6 @@ class ClosedLoopPolicy:
         self.ticks = 0
         self.arrived_at: float | None = None
         self.tau = planner.model.tau
-        self._lower, self._step = planner.grid.lower, planner.grid.step
         self._t_last: float | None = None
         self._action = np.zeros(3)
         self.feedback_gain = float(feedback_gain)
@@ -123,7 +122,7 @@ class ClosedLoopPolicy:
         settling = action is not None
         if action is None:
             idx = self.planner.action_index_one(state)
-            action = self._lower + self._step * np.asarray(idx, float)
+            action = self.planner.grid.values(idx)
         self._action = action
         setpoint = Setpoint(self.position.copy(), self.velocity.copy(), action,
                             float(now - self.t0))

@@ -11,6 +11,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import ConfigError
 
@@ -63,7 +64,7 @@ class ActionGrid:
         """Total number of actions."""
         return int(np.prod(self.counts))
 
-    def values(self, indices: np.ndarray) -> np.ndarray:
+    def values(self, indices: npt.ArrayLike) -> np.ndarray:
         """Actions [m/s^2], shape (..., 3), of integer grid indices (..., 3)."""
         return self.lower + self.step * np.asarray(indices, float)
 

@@ -99,7 +99,6 @@ class GreedyPlanner:
         #: with a :class:`PsiBatch`, each psi has its own (:meth:`_aim_of`).
         self.aim = self._aim_of(terms)
         self._aims: dict[tuple, GoalAim] = {}
-        self._lower = grid.lower.tolist()
         self._lower_array = np.array(grid.lower, float)
         self._counts = np.array(grid.counts, np.int64)
         #: Steps planned so far on which no action could keep the budget (the fallback ran).
@@ -341,7 +340,6 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     max_steps = int(round(max_duration / tau))
     same_model = type(simulator) is type(planner.model) and \
         simulator.load == planner.model.load and simulator.tau == planner.model.tau
-    grid_lower, step = planner._lower, planner.grid.step
     state = [float(x) for x in start]
     states: list[list[float]] = [state]
     actions: list[list[float]] = []
@@ -349,25 +347,21 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     settles = planner.settle_run()
     while not reached and len(actions) < max_steps:
         k = None if settles is None else settles.step(state, len(actions))
-        if settles is not None and k is not None:  # a settle counts arrival at its end
+        if settles is not None and k is not None:
             action = settle_action(settles.response.gains, k, state)
             if same_model:
                 c, B = planner.model.affine_one(state)  # type: ignore[attr-defined]
-                state = affine_next(c, B, action).tolist()
-            else:
-                state = simulator.step(np.array(state), action).tolist()
-            a = action.tolist()
-            reached = k == settles.last_step and arrival.arrived_one(state)
+            may_arrive = k == settles.last_step  # a settle counts arrival at its end
         else:
             idx, c, B = planner._choose_one(state)
-            a = [grid_lower[i] + step * idx[i] for i in range(3)]
-            if same_model:
-                state = affine_next(c, B, np.array(a)).tolist()
-            else:
-                state = simulator.step(np.array(state), np.array(a)).tolist()
-            reached = arrival.arrived_one(state)
+            action, may_arrive = planner.grid.values(idx), True
+        if same_model:
+            state = affine_next(c, B, action).tolist()
+        else:
+            state = simulator.step(np.array(state), action).tolist()
+        reached = may_arrive and arrival.arrived_one(state)
         states.append(state)
-        actions.append(a)
+        actions.append(action.tolist())
     k = len(actions)
     all_states = np.empty((max_steps + 1, 1, STATE_DIM))
     all_states[:k + 1, 0] = states
