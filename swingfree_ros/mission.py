@@ -47,6 +47,13 @@ WAITING_FOR_MOCAP = ('no vehicle pose received yet', 'no load pose received yet'
 PLANNER_READY_TIMEOUT_S = 10.0
 
 
+def refusal_reason(statuses: list[dict], request_id: int) -> str | None:
+    """The reason of the refusal on `status` that carries ``request_id`` (the request's goal
+    stamp [ns]), or None while there is none."""
+    return next((s['reason'] for s in statuses if s.get('refused')
+                 and s.get('request_id') == request_id), None)
+
+
 def waiting_for_mocap(reason: str) -> bool:
     """Whether a refusal's reason is one the mission retries (see WAITING_FOR_MOCAP)."""
     return any(words in reason for words in WAITING_FOR_MOCAP)
@@ -122,12 +129,9 @@ class MissionClient(Node):
             return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': 'service timeout'}
         path = future.result().plan
         if not path.poses:
-            def refusal():
-                return next((s for s in self.statuses if s.get('refused')
-                             and s.get('request_id') == request_id), None)
-            self.spin_until(lambda: refusal() is not None, 2.0)
-            found = refusal()
-            reason = found['reason'] if found else 'refused (no status for this request)'
+            self.spin_until(lambda: refusal_reason(self.statuses, request_id) is not None, 2.0)
+            reason = refusal_reason(self.statuses, request_id) or \
+                'refused (no status for this request)'
             return {'waypoint': waypoint.tolist(), 'ok': False, 'reason': reason}
 
         def arrived():

@@ -27,7 +27,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from swingfree_core.dynamics.state import swing_angles_from_positions
 from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_ros.conversions import pose_position, setpoint_fields
-from swingfree_ros.mission import waiting_for_mocap
+from swingfree_ros.mission import refusal_reason, waiting_for_mocap
 from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
 
@@ -180,11 +180,9 @@ class Probe(Node):
         plan = future.result().plan
         self.refusal = None
         if not plan.poses:
-            def refusal():
-                return next((s['reason'] for s in self.statuses if s.get('refused')
-                             and s.get('request_id') == request_id), None)
-            self.spin_until(lambda: refusal() is not None, 2.0)
-            self.refusal = refusal() or 'refused (no status for this request)'
+            self.spin_until(lambda: refusal_reason(self.statuses, request_id) is not None, 2.0)
+            self.refusal = refusal_reason(self.statuses, request_id) or \
+                'refused (no status for this request)'
         return plan
 
     def plan(self, goal, deadline: float = 20.0, **request) -> PathMsg:
