@@ -16,7 +16,13 @@ from swingfree_core.flight.plan import plan_flight
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
-from swingfree_core.planning.settle import SETTLE_COST, TerminalSettle, lqr_gains, settle_action
+from swingfree_core.planning.settle import (
+    ACTION_SHARE,
+    SETTLE_COST,
+    TerminalSettle,
+    lqr_gains,
+    settle_action,
+)
 from swingfree_core.resources import params_dir
 
 COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
@@ -98,14 +104,24 @@ def test_it_hands_over_only_where_the_settle_is_within_the_limits():
     assert not GreedyPlanner(PAPER).near_goal(make_state((0.0, 0.0, 0.0)))
 
 
+def latest_start_within(response, state, budget_deg, shortest=60):
+    """The brute force: every start of the longest settle, from the shortest settle on, within
+    the share of the action limits the settle is planned for."""
+    for k in range(len(response.gains) - shortest, -1, -1):
+        peak_action, peak_swing = response.peaks(state, k)
+        if peak_action <= ACTION_SHARE * 3.0 and math.degrees(peak_swing) <= budget_deg:
+            return k
+    return None
+
+
 @pytest.mark.parametrize('position, velocity, duration', [
-    ((0.02, 0.0, 0.0), (0.0, 0.0, 0.0), 1.2), ((-0.3, 0.2, 0.1), (0.3, -0.2, 0.0), 2.0),
-    ((0.5, 0.5, 0.5), (0.0, 0.0, 0.0), 3.2)])
+    ((0.02, 0.0, 0.0), (0.0, 0.0, 0.0), 1.2), ((-0.3, 0.2, 0.1), (0.3, -0.2, 0.0), 1.72),
+    ((0.5, 0.5, 0.5), (0.0, 0.0, 0.0), 3.14)])
 def test_the_settle_is_the_shortest_of_its_durations_within_the_limits(position, velocity,
                                                                      duration):
     """Each settle is the last steps of the longest one; it starts at the step whose rest is
-    the shortest duration (settle_s, then 0.4 s more each time) within the action limits and
-    the budget, as the linear model predicts them."""
+    the shortest duration (settle_s, then a step more at a time) within the action limits
+    and the budget, as the linear model predicts them."""
     planner = coupled(budget=8.0)
     response = planner.settle_response()
     steps = len(response.gains)
@@ -113,16 +129,34 @@ def test_the_settle_is_the_shortest_of_its_durations_within_the_limits(position,
     state = make_state(position, velocity=velocity)
     start = planner.settle_start(state)
     assert start == steps - round(duration / 0.02)
-
-    def within(k):
-        peak_action, peak_swing = response.peaks(state, k)
-        return peak_action <= 3.0 and math.degrees(peak_swing) <= 8.0
-
-    assert within(start)
-    assert not any(within(k) for k in range(start + 20, steps - 59, 20))
+    assert start == latest_start_within(response, state, 8.0)
     # The tail of the longest settle is the shorter settle itself.
     np.testing.assert_allclose(response.gains[start:], lqr_gains(
         (steps - start) * 0.02, PaperModel(), SETTLE_COST), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize('budget', [3.0, 8.0, 15.0])
+def test_the_compiled_search_for_the_shortest_settle_is_the_brute_force(budget):
+    """Over states near and far, slow and fast, swinging or not: the same start as trying
+    every duration with :meth:`SettleResponse.peaks`, or none where the brute force finds
+    none."""
+    planner = coupled(budget=budget)
+    response = planner.settle_response()
+    rng = np.random.default_rng(int(budget))
+    found = checked = 0
+    for scale in (0.05, 0.3, 1.0):
+        for _ in range(40):
+            state = np.concatenate([rng.uniform(-1.2, 1.2, 3) * scale,
+                                    rng.uniform(-1.5, 1.5, 3) * scale,
+                                    rng.uniform(-0.1, 0.1, 2) * scale,
+                                    rng.uniform(-0.3, 0.3, 2) * scale])
+            if not planner.settle.within_region(state):
+                continue
+            start = planner.settle_start(state)
+            assert start == latest_start_within(response, state, budget)
+            found += start is not None
+            checked += 1
+    assert 20 <= found <= checked - 20, 'many of the states hand over, and many do not'
 
 
 def on_the_grid(action) -> bool:

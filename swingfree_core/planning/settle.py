@@ -16,7 +16,8 @@ model, noise), the greedy policy goes on at the goal until it does, and a knock 
 hands back to the greedy law, which settles anew once near (:class:`SettleRun`).
 
 It hands over only where the settle, as the linearized planning model predicts it, stays
-within the action limits (a clipped LQR no longer ends at rest) and its predicted swing
+within :data:`ACTION_SHARE` of the action limits (a clipped LQR no longer ends at rest; the
+rest of them is for what the prediction misses) and its predicted swing
 amplitude within the swing budget, so the budget holds through the settle on that model.
 """
 
@@ -26,12 +27,13 @@ import functools
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
 
-__all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'MENU_STEP_S', 'SettleResponse',
+__all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'SettleResponse',
            'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
 
 
@@ -87,11 +89,15 @@ def lqr_gains(duration: float, model: PaperModel | None = None, cost: DPCost = D
 #: baseline's own, the settle swung the load up to the budget from [-1,1]^3 (4.4 deg mean
 #: against the greedy's 3.0; ``docs/method.md``).
 SETTLE_COST = DPCost(w_swing=5000.0, w_rate=500.0, w_terminal=1e7)
-#: How much longer than ``settle_s`` a settle may be [s], and the spacing of the durations
-#: tried [s]: from (-2,-2,1) under 8 deg, settles of 1.2-3.2 s every 0.4 s arrived at 3.84 s,
-#: of 1.2, 2 and 3 s at 4.48 s (``docs/method.md``).
+#: How much longer than ``settle_s`` a settle may be [s]. Every duration in between is tried,
+#: a step apart; from (-2,-2,1) under 10 deg the plan then arrives in 3.68 s, against 3.80 s
+#: when the durations were 0.4 s apart (``docs/method.md``).
 EXTENSION_S = 2.0
-MENU_STEP_S = 0.4
+#: The share of the action limits a settle is planned for. The rest is for what the
+#: linearized prediction misses: the shortest settle within the full limits ends with its
+#: last actions clipped on another model, and from (-2,-2,1) under 8 deg it left 0.34 deg of
+#: swing on the pendulum model (0.06 deg at 0.8; ``bench/settle_sweep.py``).
+ACTION_SHARE = 0.8
 
 
 @dataclass(frozen=True)
@@ -106,11 +112,16 @@ class SettleResponse:
         of steps ``j >= k`` (unclipped)
     swing_tails : for each ``k``, (steps - k, 4, 10): the swing ``(eta, eta_dot / omega)``
         after each of those steps, whose norm is the free-pendulum amplitude [rad]
+    tail_rows : (steps * (steps + 1) / 2, 7, 10), every tail's action rows, then swing rows,
+        one after the other (tail ``k`` starts at row ``tail_offsets[k]``), for the compiled
+        search of :meth:`shortest_start`
     """
 
     gains: np.ndarray
     action_tails: tuple
     swing_tails: tuple
+    tail_rows: np.ndarray
+    tail_offsets: np.ndarray
 
     @classmethod
     def of(cls, duration: float, model: PaperModel, cost: DPCost = DPCost()
@@ -130,7 +141,12 @@ class SettleResponse:
                 swings.append(scale @ phi[6:10])
             action_tails.append(np.array(actions))
             swing_tails.append(np.array(swings))
-        return cls(gains, tuple(action_tails), tuple(swing_tails))
+        rows = np.concatenate([np.concatenate([a, w], axis=1)
+                               for a, w in zip(action_tails, swing_tails)])
+        offsets = np.cumsum([0] + [len(a) for a in action_tails])
+        return cls(gains, tuple(rows[o:o + len(a), :3] for o, a in zip(offsets, action_tails)),
+                   tuple(rows[o:o + len(a), 3:] for o, a in zip(offsets, action_tails)),
+                   rows, offsets)
 
     def swing_peak(self, state, k: int = 0) -> float:
         """Largest swing amplitude [rad] of the settle from ``state`` at its step ``k`` on."""
@@ -143,16 +159,27 @@ class SettleResponse:
         x = np.asarray(state, float)
         return float(np.max(np.abs(self.action_tails[k] @ x))), self.swing_peak(x, k)
 
+    def shortest_start(self, state, shortest_steps: int, swing_rad: float) -> int | None:
+        """The step ``k`` of the latest start (the shortest settle, at least
+        ``shortest_steps`` long) whose settle from ``state`` (10,) keeps every action
+        component within :data:`ACTION_SHARE` of the action limits and the swing amplitude
+        within ``swing_rad`` [rad], as :meth:`peaks` predicts them; None where none does."""
+        k = _shortest_start(self.tail_rows, self.tail_offsets, np.asarray(state, float),
+                            len(self.gains) - shortest_steps, ACTION_SHARE * ACTION_LIMIT_M_S2,
+                            swing_rad)
+        return None if k < 0 else int(k)
+
 
 @dataclass(frozen=True)
 class TerminalSettle:
     """When a plan hands over to the settle, and for how long it lasts.
 
     Near: within ``radius_m`` [m] of the goal and slower than ``speed_m_s`` [m/s], and a
-    settle from there, as the linearized planning model predicts it, stays within the action
-    limits and within the swing budget (or ``swing_deg`` [deg] where there is none). The
-    settle lasts ``duration_s`` [s] where that one is within them, else the shortest of
-    ``duration_s + j * MENU_STEP_S`` up to ``duration_s + EXTENSION_S`` that is: further out
+    settle from there, as the linearized planning model predicts it, stays within
+    :data:`ACTION_SHARE` of the action limits and within the swing budget (or ``swing_deg``
+    [deg] where there is none). The settle lasts ``duration_s`` [s] where that one is within
+    them, else the shortest, a step longer at a time up to ``duration_s + EXTENSION_S``, that
+    is: further out
     a short settle would need more than the actions or the budget allow, and waiting for the
     greedy law to come closer is slower. States are relative to the goal
     (:mod:`..dynamics.state`).
@@ -195,14 +222,8 @@ class TerminalSettle:
         if not self.within_region(state):
             return None
         swing = math.radians(max_swing_deg if max_swing_deg > 0.0 else self.swing_deg)
-        steps = len(response.gains)
-        tau = self.longest_s / steps
-        shortest = int(round(self.duration_s / tau))
-        for n in range(shortest, steps + 1, max(1, int(round(MENU_STEP_S / tau)))):
-            peak_action, peak_swing = response.peaks(state, steps - n)
-            if peak_action <= ACTION_LIMIT_M_S2 and peak_swing <= swing:
-                return steps - n
-        return None
+        tau = self.longest_s / len(response.gains)
+        return response.shortest_start(state, int(round(self.duration_s / tau)), swing)
 
     def continues(self, state, k: int, response: SettleResponse,
                   max_swing_deg: float = 0.0) -> bool:
@@ -268,6 +289,34 @@ class SettleRun:
         if start is not None:
             self._began, self._first = float(now_steps), start
         return start
+
+
+@numba.njit(cache=True)
+def _shortest_start(rows, offsets, x, latest, limit, swing):
+    """:meth:`SettleResponse.shortest_start` compiled: from the latest start down, each
+    settle's predicted actions and swing row by row, leaving a settle at its first step
+    beyond a limit (most that fail do so within their first steps, where the LQR's actions
+    are largest). Returns -1 where none is within them."""
+    for k in range(latest, -1, -1):
+        within = True
+        for r in range(offsets[k], offsets[k + 1]):
+            amplitude = 0.0
+            for c in range(7):
+                acc = 0.0
+                for j in range(10):
+                    acc += rows[r, c, j] * x[j]
+                if c < 3:
+                    if abs(acc) > limit:
+                        within = False
+                        break
+                else:
+                    amplitude += acc * acc
+            if not within or math.sqrt(amplitude) > swing:
+                within = False
+                break
+        if within:
+            return k
+    return -1
 
 
 @functools.lru_cache(maxsize=4)
