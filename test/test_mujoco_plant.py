@@ -168,6 +168,27 @@ def test_a_whole_mission_on_the_plant_reaches_every_waypoint(planner):
             assert max(s.residual_swing_deg for s in segments) < 0.5
 
 
+@pytest.mark.parametrize('start', [(-2.0, -2.0, 1.0), (1.5, 1.5, 1.0), (2.0, -1.0, 2.4)])
+def test_the_coupled_preset_damps_a_knock_on_the_plant_and_arrives(start):
+    """A 40 deg/s knock at 3 s, in closed loop on the plant: the settle under way is knocked
+    off, and a new one waits until the greedy law has damped the swing. Restarted at once, a
+    settle was knocked off again and again on this plant's lag, and from these starts the
+    load swung at 10-12 deg for 15-25 s."""
+    import dataclasses
+
+    from swingfree_core.evaluation.disturbances import CASES
+    from swingfree_core.evaluation.flight_sim import fly_waypoints
+    from swingfree_core.planning.greedy import GreedyPlanner
+    from swingfree_core.planning.psi_file import load_psi_file
+    from swingfree_core.resources import params_dir
+    coupled = GreedyPlanner(load_psi_file(params_dir() / 'psi_coupled.yaml'),
+                            max_swing_deg=10.0, settle_s=1.2)
+    knock = dataclasses.replace(CASES['knock 40 deg/s at 3 s'], plant='mujoco')
+    seg = fly_waypoints(coupled, start, [np.array([0.0, 0.0, 1.0])], 'closed_loop', knock)[0]
+    assert seg.arrival_time_s is not None and seg.arrival_time_s < 9.0, seg
+    assert seg.residual_swing_deg < 0.5
+
+
 def test_the_plant_as_a_simulator_keeps_one_vehicle_per_trajectory(planner):
     from swingfree_core.dynamics.state import make_state
     from swingfree_core.evaluation.experiments import hold, make_simulator

@@ -18,6 +18,7 @@ from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.planning.settle import (
     ACTION_SHARE,
+    RESTART_SWING_SHARE,
     SETTLE_COST,
     TerminalSettle,
     lqr_gains,
@@ -191,6 +192,27 @@ def test_a_knock_during_the_settle_hands_back_to_the_greedy_law(kick, settle_goe
     assert float(np.max(swing_deg(hold(simulator, states[-1])))) <= 0.3
     amp = np.degrees(ArrivalRule().swing_amplitude(states[176:]))
     assert amp.max() <= np.degrees(ArrivalRule().swing_amplitude(states[175])) + 0.5
+
+
+@pytest.mark.parametrize('budget', [8.0, 12.0])
+def test_after_a_knock_a_new_settle_waits_until_the_swing_is_damped(budget):
+    """A knock that ends a settle leaves the greedy law in charge until the swing amplitude
+    is within RESTART_SWING_SHARE of the budget, even where a settle would hand over; then
+    the next settle starts as before. A fresh flight is not held back."""
+    planner = coupled(budget=budget)
+    run = planner.settle_run()
+    near = make_state((0.3, -0.2, 0.1), velocity=(-0.2, 0.1, 0.0))
+    assert run.step(near, 0) is not None
+    knocked = near.copy()
+    knocked[9] += 1.5  # rad/s: about 22 deg more amplitude
+    assert run.step(knocked, 1) is None, 'the knock ends the settle'
+    cap = math.radians(budget)
+    for share, waits in ((0.35, True), (0.25, False)):
+        state = make_state((0.3, 0.0, 0.0), swing=(0.0, share * cap))
+        assert planner.settle_start(state) is not None, 'a settle would hand over here'
+        assert (run.step(state, 2) is None) == waits
+        assert planner.settle_run().step(state, 0) is not None, 'a fresh flight starts'
+    assert RESTART_SWING_SHARE == 0.3
 
 
 def test_many_starts_give_each_start_its_own_plan():

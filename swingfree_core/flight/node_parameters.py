@@ -69,9 +69,10 @@ PLANNER_PARAMETERS = {
                                'far goal is approached at a speed the plan can brake from; '
                                "0: at the goal (the paper's rule) [m]", minimum=0.0,
                           maximum=1e4),
-    'settle_s': Param(0.0, 'near the goal a finite-horizon LQR this long flies the last '
-                           'stretch to rest, where it stays within the action limits and the '
-                           "swing budget; 0: none (the paper's rule) [s]", minimum=0.0,
+    'settle_s': Param(0.0, 'near the goal a finite-horizon LQR flies the last stretch to '
+                           'rest: this long, or the shortest up to 2 s longer that stays '
+                           'within 80% of the action limits and the swing budget; 0: none '
+                           "(the paper's rule) [s]", minimum=0.0,
                       maximum=d.MAX_SETTLE_S),
     'planning_model': Param('paper', "the model plans predict with: paper (the paper's "
                                      "equations, in which accelerating down stiffens the "

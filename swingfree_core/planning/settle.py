@@ -32,8 +32,10 @@ import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.models import PaperModel
+from .arrival import swing_amplitude_sq_one
 
-__all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'SettleResponse',
+__all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'ACTION_SHARE', 'RESTART_SWING_SHARE',
+           'SettleResponse',
            'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
 
 
@@ -98,6 +100,12 @@ EXTENSION_S = 2.0
 #: last actions clipped on another model, and from (-2,-2,1) under 8 deg it left 0.34 deg of
 #: swing on the pendulum model (0.06 deg at 0.8; ``bench/settle_sweep.py``).
 ACTION_SHARE = 0.8
+#: After a knock ended a settle, a new one starts only once the greedy law has damped the
+#: swing amplitude to this share of the swing cap. On a plant that lags the prediction (the
+#: MuJoCo quadrotor's cascade) a settle that starts at once is knocked off again and again:
+#: with every duration to choose from one nearly always fits, and the load kept swinging at
+#: 10-12 deg (``bench/coupled_closed_loop.py``, ``docs/method.md``).
+RESTART_SWING_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -115,6 +123,7 @@ class SettleResponse:
     tail_rows : (steps * (steps + 1) / 2, 7, 10), every tail's action rows, then swing rows,
         one after the other (tail ``k`` starts at row ``tail_offsets[k]``), for the compiled
         search of :meth:`shortest_start`
+    omega2 : the load's ``g / L`` [1/s^2]
     """
 
     gains: np.ndarray
@@ -122,6 +131,7 @@ class SettleResponse:
     swing_tails: tuple
     tail_rows: np.ndarray
     tail_offsets: np.ndarray
+    omega2: float
 
     @classmethod
     def of(cls, duration: float, model: PaperModel, cost: DPCost = DPCost()
@@ -146,7 +156,7 @@ class SettleResponse:
         offsets = np.cumsum([0] + [len(a) for a in action_tails])
         return cls(gains, tuple(rows[o:o + len(a), :3] for o, a in zip(offsets, action_tails)),
                    tuple(rows[o:o + len(a), 3:] for o, a in zip(offsets, action_tails)),
-                   rows, offsets)
+                   rows, offsets, omega * omega)
 
     def swing_peak(self, state, k: int = 0) -> float:
         """Largest swing amplitude [rad] of the settle from ``state`` at its step ``k`` on."""
@@ -249,9 +259,11 @@ class SettleRun:
     A settle starts where the state is near (:meth:`TerminalSettle.start_one`) and runs on
     its own clock. A knock that puts the rest of it beyond the swing cap
     (:meth:`TerminalSettle.continues`) ends it: the greedy law again, and a new settle as soon
-    as one hands over. A settle that has run to its end without meeting the arrival rule
-    (another model, noise) leaves the rest to the greedy law at the goal: no new settle
-    starts until the state has left the near region. Starting one at once cost a whole
+    as one hands over once the greedy law has damped the swing to
+    :data:`RESTART_SWING_SHARE` of the cap. A settle that has run to its end without meeting
+    the arrival rule (another model, noise) leaves the rest to the greedy law at the goal:
+    no new settle starts until the state has left the near region. Starting one at once
+    cost a whole
     shortest settle (1.2 s) for what was left: the finite-horizon LQR's first steps are
     large even for a small state (its swing weights), so the shortest settles are often
     beyond the action limits there, and the next longer one was taken.
@@ -263,6 +275,7 @@ class SettleRun:
         self._began: float | None = None  # when the settle under way began [steps]
         self._first = 0  # and its first step of the longest settle
         self._ended = False  # a settle has run to its end and the state has stayed near
+        self._knocked = False  # a knock ended the last settle, and none has started since
 
     @property
     def last_step(self) -> int:
@@ -278,17 +291,27 @@ class SettleRun:
                 self._began, self._ended = None, True
             elif k > self._first and not self.settle.continues(
                     state, k, self.response, self.max_swing_deg):
-                self._began = None  # knocked off its course
+                self._began, self._knocked = None, True  # knocked off its course
             else:
                 return k
         if self._ended:
             if self.settle.within_region(state):
                 return None
             self._ended = False
+        if self._knocked and not self._damped(state):
+            return None
         start = self.settle.start_one(state, self.response, self.max_swing_deg)
         if start is not None:
-            self._began, self._first = float(now_steps), start
+            self._began, self._first, self._knocked = float(now_steps), start, False
         return start
+
+    def _damped(self, state) -> bool:
+        """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
+        the swing cap."""
+        cap = math.radians(self.max_swing_deg if self.max_swing_deg > 0.0
+                           else self.settle.swing_deg)
+        return swing_amplitude_sq_one(state[6:10], self.response.omega2) <= (
+            RESTART_SWING_SHARE * cap) ** 2
 
 
 @numba.njit(cache=True)
