@@ -13,7 +13,7 @@ Under a swing budget ``b`` two more limits hold the aim closer:
 * the *braking horizon*: at a distance ``d`` the plan aims at most
   ``sqrt(BRAKING_HORIZON_M tan(b) d)`` ahead. The budget's braking acceleration is about
   ``g tan(b)``, and a speed ``v`` needs ``v^2 / (2 g tan b)`` to stop; without this limit a
-  governed plan comes in too fast to stop, and in noise (5% on every state component) 27 of
+  governed plan comes in too fast to stop, and in noise (5% on every state component) 29 of
   100 trials from (-20,-20,15) arrived, against 99 with it (``bench/governor_sweep.py``).
 
 States are relative to the goal (:mod:`..dynamics.state`); metres, radians.
@@ -32,7 +32,7 @@ __all__ = ['GoalAim', 'BRAKING_HORIZON_M', 'within_goal_horizon']
 
 #: With a swing budget ``b``, plans aim at most ``sqrt(BRAKING_HORIZON_M tan(b) d)`` ahead at
 #: a distance ``d`` [m] from the goal; ``bench/governor_sweep.py`` measures the choice (10, 14
-#: and 20 m: 94, 99 and 89 of 100 noisy trials from (-20,-20,15); 10 m 0.46 s slower from
+#: and 20 m: 95, 99 and 91 of 100 noisy trials from (-20,-20,15); 10 m 0.24 s slower from
 #: (-2,-2,1)).
 BRAKING_HORIZON_M = 14.0
 

@@ -43,8 +43,8 @@ __all__ = ['ReferenceGovernor', 'GOVERNOR_HORIZON_S', 'GOVERNED_FRACTION', 'FALL
 #: How far ahead the governor predicts [s]: past the first swing peak of a step (half the
 #: 0.62 m cable's 1.58 s period). Longer horizons also ask that the loop could stop at the
 #: aim within the budget, which held far plans back: from (-20,-20,15) under 15 deg, 2 and
-#: 3 s arrived in 10.02 s and in 95 of 100 noisy trials, 0.6 and 1 s in 8.66-8.68 s and in
-#: 99 (``bench/governor_sweep.py``). Braking is left to the braking horizon (:mod:`.aim`).
+#: 3 s arrived in 9.94 s and in 96 of 100 noisy trials, 0.6 and 1 s in 8.58-8.60 s and in
+#: 98-99 (``bench/governor_sweep.py``). Braking is left to the braking horizon (:mod:`.aim`).
 GOVERNOR_HORIZON_S = 1.0
 #: The share of the swing budget the governor plans for. The rest absorbs what the linear
 #: prediction misses (the grid, the action limits, another simulator): at 1.0 the pendulum
