@@ -111,7 +111,8 @@ def test_frozen_mocap_falls_back_to_the_model_and_resumes(ros, tmp_path):
             sim.proc.send_signal(signal.SIGCONT)
         assert probe.spin_until(lambda: any('closed loop resumed' in s['reason']
                                             for s in probe.statuses), 5.0)
-        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 40.0)
+        assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None,
+                                40.0), [(s['state'], s['reason']) for s in probe.statuses][-8:]
         steps = [math.dist(a[2], b[2]) for a, b in zip(probe.setpoints[n:],
                                                         probe.setpoints[n + 1:])]
         assert max(steps) < 4.0 / 50 + 1e-9
