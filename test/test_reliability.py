@@ -26,6 +26,10 @@ def test_poses_stamped_in_the_future_or_past_never_freeze_or_move_the_vehicle(ro
     bogus_load = probe.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        # Best-effort poses sent before the planner's subscriptions match are lost: wait for
+        # them (the probe's own subscriptions to the same topics are the other match).
+        assert probe.spin_until(lambda: min(bogus.get_subscription_count(),
+                                            bogus_load.get_subscription_count()) >= 2, 15.0)
         now = probe.get_clock().now().nanoseconds * 1e-9
         for offset in (100.0, 3.0, 1e6, -100.0, -5.0):  # a second publisher, a clock step
             for pub, z in ((bogus, 3.0), (bogus_load, 2.4)):

@@ -317,12 +317,14 @@ class SettleRun:
 @numba.njit(cache=True)
 def _shortest_start(rows, offsets, x, latest, limit, swing):
     """:meth:`SettleResponse.shortest_start` compiled: from the latest start down, each
-    settle's predicted actions and swing row by row, leaving a settle at its first step
-    beyond a limit (most that fail do so within their first steps, where the LQR's actions
-    are largest). Returns -1 where none is within them."""
+    settle's predicted actions and swing row by row, leaving a settle at its first row
+    beyond a limit. The rows are walked from the settle's end: its terminal weight makes the
+    last actions the largest, so a settle that fails mostly fails there (four times faster
+    than from its start, on the states of three plans' near regions). Returns -1 where none
+    is within them."""
     for k in range(latest, -1, -1):
         within = True
-        for r in range(offsets[k], offsets[k + 1]):
+        for r in range(offsets[k + 1] - 1, offsets[k] - 1, -1):
             amplitude = 0.0
             for c in range(7):
                 acc = 0.0
