@@ -217,6 +217,11 @@ class TerminalSettle:
         per duration, load, step and cost: about 0.1 s)."""
         return _response(self.longest_s, model.load, model.tau, self.cost)
 
+    def swing_cap_deg(self, max_swing_deg: float = 0.0) -> float:
+        """The swing a settle is held to [deg]: the budget ``max_swing_deg`` where there is
+        one (> 0), else ``swing_deg``."""
+        return max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
+
     def within_region(self, state) -> bool:
         """Whether ``state`` is within ``radius_m`` of the goal and slower than
         ``speed_m_s``, where a settle may hand over."""
@@ -231,7 +236,7 @@ class TerminalSettle:
         > 0 is the swing budget [deg]."""
         if not self.within_region(state):
             return None
-        swing = math.radians(max_swing_deg if max_swing_deg > 0.0 else self.swing_deg)
+        swing = math.radians(self.swing_cap_deg(max_swing_deg))
         tau = self.longest_s / len(response.gains)
         return response.shortest_start(state, int(round(self.duration_s / tau)), swing)
 
@@ -247,8 +252,8 @@ class TerminalSettle:
         small tracking error (the MuJoCo plant's cascade) predicts large actions, and
         ending the settle on that made it restart over and over (5 deg of residual swing).
         """
-        swing = max_swing_deg if max_swing_deg > 0.0 else self.swing_deg
-        return response.swing_peak(state, k) <= math.radians(swing + 1.0)
+        return response.swing_peak(state, k) <= math.radians(
+            self.swing_cap_deg(max_swing_deg) + 1.0)
 
 
 class SettleRun:
@@ -308,8 +313,7 @@ class SettleRun:
     def _damped(self, state) -> bool:
         """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
         the swing cap."""
-        cap = math.radians(self.max_swing_deg if self.max_swing_deg > 0.0
-                           else self.settle.swing_deg)
+        cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
         return swing_amplitude_sq_one(state[6:10], self.response.omega2) <= (
             RESTART_SWING_SHARE * cap) ** 2
 
