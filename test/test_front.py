@@ -49,3 +49,43 @@ def test_front_report_writes_table_figure_and_json(tmp_path):
     assert '## pendulum' in text and 'front_pendulum.png' in text
     assert (tmp_path / 'front_pendulum.png').stat().st_size > 10_000
     assert np.isfinite([r['max_swing_deg'] for r in doc['rows'] if r['reached_pct']]).all()
+
+
+def test_the_verdict_flies_dp_and_zvd_for_the_planners_own_arrival_time():
+    """Each coupled point is judged against DP and ZVD flown for its own arrival time, not
+    interpolated between their durations: the paired DP row is DP's own flight for that
+    duration from the same start."""
+    from swingfree_core.dynamics.models import PaperModel
+    from swingfree_core.dynamics.state import make_state, swing_deg
+    from swingfree_core.evaluation.baselines import dp_lqr, execute
+    case = FrontCase('(-2,-2,1)', 'paper', 1, tuple(PAPER), tuple(COUPLED),
+                     budgets=(12.0, 8.0))
+    rows = front_case(case)
+    verdict = front_verdict(rows)
+    for v in verdict:
+        t = round(v['arrival_time_s'], 2)
+        paired = [r for r in rows if r.get('paired') and r['method'] == 'DP'
+                  and r['setting'] == t]
+        assert len(paired) == 1
+        states, _ = execute(dp_lqr(t), PaperModel(), make_state((-2, -2, 1)))
+        assert paired[0]['max_swing_deg'] == float(np.max(swing_deg(states)))
+        assert v['DP'] == paired[0]['max_swing_deg']
+    assert {r['setting'] for r in rows if r.get('paired')} == {
+        round(v['arrival_time_s'], 2) for v in verdict}
+
+
+def test_a_paired_baseline_that_does_not_arrive_is_no_comparison():
+    def row(method, setting, arrival, swing, reached=100.0, **extra):
+        return dict({'start_set': 's', 'simulator': 'paper', 'method': method,
+                     'setting': setting, 'arrival_time_s': arrival, 'max_swing_deg': swing,
+                     'reached_pct': reached}, **extra)
+
+    rows = [row('coupled', 10.0, 3.5, 9.0), row('DP', 3.0, 3.0, 12.0),
+            row('DP', 4.0, 4.0, 8.0), row('ZVD', 3.0, 3.0, 20.0), row('ZVD', 4.0, 4.0, 15.0)]
+    interpolated = front_verdict(rows)[0]
+    assert interpolated['DP'] == 10.0 and interpolated['no_more_swing'] is True
+    rows += [row('DP', 3.5, 3.5, 8.5, paired=True),
+             row('ZVD', 3.5, 3.5, None, reached=0.0, paired=True)]
+    paired = front_verdict(rows)[0]
+    assert paired['DP'] == 8.5 and paired['ZVD'] is None
+    assert paired['no_more_swing'] is False, 'DP flown for 3.5 s swings less than 9 deg'

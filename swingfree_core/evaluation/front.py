@@ -17,12 +17,13 @@ the rows keep only the trials that arrived for the means.
 
 from __future__ import annotations
 
+import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..defaults import MAX_DURATION_S
+from ..defaults import MAX_DURATION_S, TAU_S
 from ..dynamics.models import PaperModel
 from ..dynamics.planning_models import make_planning_model
 from ..dynamics.state import LoadParams, swing_deg
@@ -35,7 +36,7 @@ from .baselines import cubic, dp_lqr, execute, minimum_jerk, shaped, zv_shaper, 
 from .experiments import hold, make_simulator, start_states
 
 __all__ = ['FrontCase', 'front_case', 'BUDGETS_DEG', 'DURATIONS_S', 'BASELINES',
-           'COUPLED_METHODS', 'front_verdict']
+           'COUPLED_METHODS', 'PAIRED', 'front_verdict']
 
 #: Budgets of the coupled planner [deg]; 0 is none.
 BUDGETS_DEG = (0.0, 15.0, 12.0, 10.0, 8.0, 6.0, 4.0)
@@ -46,6 +47,9 @@ DURATIONS_S = {'(-2,-2,1)': (3.0, 3.5, 4.0, 4.5, 5.0, 6.0, 8.0),
                '[4,5]^3': (4.5, 5.0, 6.0, 7.0, 8.0, 10.0),
                '(-20,-20,15)': (9.0, 10.0, 11.0, 12.0, 14.0)}
 BASELINES = ('DP', 'ZV', 'ZVD', 'cubic', 'minimum jerk')
+#: The baselines the coupled planner is judged against (:func:`front_verdict`), each also
+#: flown for the planner's own arrival times.
+PAIRED = ('DP', 'ZVD')
 #: The coupled planner's goal horizon [m] without a budget (with one, the budget's governor
 #: chooses the aim, as in the preset ``params/planner_coupled.yaml``) and its terminal
 #: settle [s], the preset's.
@@ -157,7 +161,30 @@ def front_case(case: FrontCase) -> list[dict]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)
             if row is not None:
                 rows.append(row)
+    rows += _paired(case, rows, starts, sim_factory, load)
     return rows
+
+
+def _paired(case: FrontCase, rows: list[dict], starts, sim_factory, load) -> list[dict]:
+    """The baselines of the verdict (PAIRED) flown for each coupled point's own arrival time
+    (rounded to a step), from the same starts: rows marked ``paired``. Where one is beyond
+    the action limits at that duration, a row that no trial reached."""
+    times = sorted({_step_time(r['arrival_time_s']) for r in rows
+                    if r['method'] in COUPLED_METHODS and r['arrival_time_s'] is not None})
+    out = []
+    for name in PAIRED:
+        for t in times:
+            row = _fixed_duration(case, name, t, starts, sim_factory, load)
+            if row is None:
+                n = len(starts)
+                row = _row(case, name, t, [False] * n, [t] * n, [math.nan] * n, [math.nan] * n)
+            out.append(dict(row, paired=True))
+    return out
+
+
+def _step_time(t: float) -> float:
+    """``t`` [s] rounded to the planning step."""
+    return round(round(t / TAU_S) * TAU_S, 6)
 
 
 def run_front(cases: list[FrontCase], workers: int = 2, progress=None) -> list[dict]:
@@ -178,10 +205,12 @@ def run_front(cases: list[FrontCase], workers: int = 2, progress=None) -> list[d
     return rows
 
 
-def front_verdict(rows: list[dict], against=('DP', 'ZVD')) -> list[dict]:
-    """For each coupled point: the swing of each baseline at the same arrival time
-    (interpolated between its durations, where it arrived in every trial), and whether the
-    coupled planner swings no more."""
+def front_verdict(rows: list[dict], against=PAIRED) -> list[dict]:
+    """For each coupled point: the swing of each baseline at the same arrival time, and
+    whether the coupled planner swings no more. The baseline's swing is that of its flight
+    for that very duration (a ``paired`` row, :func:`front_case`) where it arrived in every
+    trial, or None where it did not; rows without paired ones are interpolated between the
+    baseline's durations at which every trial arrived."""
     out = []
     for row in rows:
         if row['method'] not in COUPLED_METHODS or row['arrival_time_s'] is None:
@@ -189,10 +218,16 @@ def front_verdict(rows: list[dict], against=('DP', 'ZVD')) -> list[dict]:
         same = [r for r in rows if r['start_set'] == row['start_set']
                 and r['simulator'] == row['simulator']]
         verdict = dict(row)
+        t = row['arrival_time_s']
         for name in against:
+            paired = [r for r in same if r['method'] == name and r.get('paired')
+                      and r['setting'] == _step_time(t)]
+            if paired:
+                verdict[name] = paired[0]['max_swing_deg'] \
+                    if paired[0]['reached_pct'] == 100.0 else None
+                continue
             pts = sorted((r['arrival_time_s'], r['max_swing_deg']) for r in same
                          if r['method'] == name and r['reached_pct'] == 100.0)
-            t = row['arrival_time_s']
             if len(pts) < 1 or not pts[0][0] <= t <= pts[-1][0]:
                 verdict[name] = None
                 continue

@@ -40,6 +40,8 @@ def _label(row: dict) -> str:
         return 'no budget' if row['setting'] == 0 else f"{row['setting']:g} deg"
     if row['method'] == 'paper preset':
         return ''
+    if row.get('paired'):
+        return f"{row['setting']:g} s (a planner's time)"
     return f"{row['setting']:g} s"
 
 
@@ -83,7 +85,8 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
     lines = ['# Time against swing, every method (`swingfree evaluate --experiment front`)', '',
              'Arrival time and max swing are means over the trials that arrived; the '
              "coupled planner at each swing budget (with the preset's 1.2 s terminal settle; "
-             'without a budget, a 6 m goal horizon), the baselines at each duration. '
+             'without a budget, a 6 m goal horizon), the baselines at each duration, and DP '
+             "and ZVD also at each of the planner's arrival times. "
              "On the simulators with the pendulum's physics the coupled planner runs twice: "
              "predicting with the paper's equations (`coupled`) and with the pendulum's "
              '(`coupled, pendulum model`, `planning_model: pendulum`).', '']
@@ -103,8 +106,9 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
                          f"{fmt(r['residual_swing_deg'])} |")
         lines.append('')
     lines += ['## The coupled planner against DP and ZVD at its own arrival time', '',
-              'Their max swing interpolated between durations at which every trial arrived '
-              '(- where the time is outside that range).', '',
+              "Each flown for the planner's own arrival time, rounded to a 20 ms step, from "
+              "the same starts (the rows marked \"a planner's time\" above); - where it did "
+              'not arrive in every trial at that duration, or is beyond the action limits.', '',
               '| simulator | start | planner | budget | arrival [s] | max swing [deg] | '
               'DP [deg] | ZVD [deg] | no more swing |', '|---|---|---|---|---|---|---|---|---|']
     for v in verdict:
