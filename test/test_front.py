@@ -5,6 +5,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from swingfree_core.dynamics.models import PaperModel
+from swingfree_core.dynamics.state import make_state, swing_deg
+from swingfree_core.evaluation.baselines import dp_lqr, execute
 from swingfree_core.evaluation.front import FrontCase, front_case, front_verdict
 from swingfree_core.evaluation.reports import run_experiment
 from swingfree_core.planning.psi_file import load_psi
@@ -55,9 +58,6 @@ def test_the_verdict_flies_dp_and_zvd_for_the_planners_own_arrival_time():
     """Each coupled point is judged against DP and ZVD flown for its own arrival time, not
     interpolated between their durations: the paired DP row is DP's own flight for that
     duration from the same start."""
-    from swingfree_core.dynamics.models import PaperModel
-    from swingfree_core.dynamics.state import make_state, swing_deg
-    from swingfree_core.evaluation.baselines import dp_lqr, execute
     case = FrontCase('(-2,-2,1)', 'paper', 1, tuple(PAPER), tuple(COUPLED),
                      budgets=(12.0, 8.0))
     rows = front_case(case)
