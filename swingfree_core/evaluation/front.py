@@ -17,6 +17,7 @@ the rows keep only the trials that arrived for the means.
 
 from __future__ import annotations
 
+import functools
 import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -76,9 +77,16 @@ class FrontCase:
     settle_s: float = COUPLED_SETTLE_S
 
 
+@functools.lru_cache(maxsize=64)
+def _dp(duration: float, load: LoadParams):
+    """DP's feedback for ``duration`` [s], the same from every start: its gains are computed
+    once per duration, not once per trial."""
+    return dp_lqr(duration, PaperModel(load))
+
+
 def _baseline(name: str, start: np.ndarray, duration: float, load: LoadParams):
     if name == 'DP':
-        return dp_lqr(duration, PaperModel(load))
+        return _dp(duration, load)
     if name == 'cubic':
         return cubic(start, duration)
     if name == 'minimum jerk':
@@ -219,9 +227,10 @@ def front_verdict(rows: list[dict], against=PAIRED) -> list[dict]:
                 and r['simulator'] == row['simulator']]
         verdict = dict(row)
         t = row['arrival_time_s']
+        step_time = _step_time(t)
         for name in against:
             paired = [r for r in same if r['method'] == name and r.get('paired')
-                      and r['setting'] == _step_time(t)]
+                      and r['setting'] == step_time]
             if paired:
                 verdict[name] = paired[0]['max_swing_deg'] \
                     if paired[0]['reached_pct'] == 100.0 else None
