@@ -35,8 +35,8 @@ from ..dynamics.models import PaperModel
 from .arrival import swing_amplitude_sq_one
 
 __all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'ACTION_SHARE', 'RESTART_SWING_SHARE',
-           'SettleResponse',
-           'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains', 'settle_action']
+           'SettleResponse', 'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains',
+           'settle_action']
 
 
 @dataclass(frozen=True)
@@ -189,9 +189,8 @@ class TerminalSettle:
     :data:`ACTION_SHARE` of the action limits and within the swing budget (or ``swing_deg``
     [deg] where there is none). The settle lasts ``duration_s`` [s] where that one is within
     them, else the shortest, a step longer at a time up to ``duration_s + EXTENSION_S``, that
-    is: further out
-    a short settle would need more than the actions or the budget allow, and waiting for the
-    greedy law to come closer is slower. States are relative to the goal
+    is: further out a short settle would need more than the actions or the budget allow, and
+    waiting for the greedy law to come closer is slower. States are relative to the goal
     (:mod:`..dynamics.state`).
 
     A settle of ``n`` steps is the last ``n`` steps of the longest one (a finite-horizon
@@ -268,10 +267,9 @@ class SettleRun:
     :data:`RESTART_SWING_SHARE` of the cap. A settle that has run to its end without meeting
     the arrival rule (another model, noise) leaves the rest to the greedy law at the goal:
     no new settle starts until the state has left the near region. Starting one at once
-    cost a whole
-    shortest settle (1.2 s) for what was left: the finite-horizon LQR's first steps are
-    large even for a small state (its swing weights), so the shortest settles are often
-    beyond the action limits there, and the next longer one was taken.
+    cost a whole shortest settle (1.2 s) for what was left: the finite-horizon LQR's first
+    steps are large even for a small state (its swing weights), so the shortest settles are
+    often beyond the action limits there, and the next longer one was taken.
     """
 
     def __init__(self, settle: TerminalSettle, response: SettleResponse,
