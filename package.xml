@@ -21,6 +21,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <!-- the planner's compiled per-step solvers -->
   <exec_depend>python3-numba</exec_depend>
+  <!-- the minimum-time approach's cone programs -->
+  <exec_depend>python3-clarabel-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -21,7 +21,8 @@ setup(
     # The runtime section of requirements.txt (which pins the versions), less the ROS packages
     # that a ROS install provides; test/test_install_metadata.py keeps the two in step.
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'mcap', 'mcap-ros2-support',
-                      'lz4', 'zstandard', 'matplotlib', 'tqdm', 'mujoco', 'numba'],
+                      'lz4', 'zstandard', 'matplotlib', 'tqdm', 'mujoco', 'numba',
+                      'clarabel'],
     zip_safe=True,
     maintainer='swingfree maintainers',
     maintainer_email='maintainers@swingfree.invalid',

@@ -18,7 +18,6 @@ from ..defaults import (
     ACTION_LIMIT_M_S2,
     ACTION_STEP_M_S2,
     MAX_DURATION_S,
-    MAX_SETTLE_S,
     TAU_S,
 )
 from ..dynamics.models import PaperModel, affine_next
@@ -32,7 +31,9 @@ from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine, terms_a
 from .arrival import ArrivalRule, swing_amplitude_sq
 from .coupled_value import CoupledValue
 from .governor import ReferenceGovernor
-from .settle import SettleResponse, SettleRun, TerminalSettle, settle_action
+from .min_time import MinTimeReference
+from .settle import SettleResponse, TerminalSettle, check_settle
+from .settle_run import SettleRun
 from .swing_budget import (
     brute_force_budget_argmax,
     budget_quadratic,
@@ -64,12 +65,16 @@ class GreedyPlanner:
         closer, :mod:`.aim`, :mod:`.governor`)
     settle_s : near the goal, a finite-horizon LQR of this duration [s] flies the last
         stretch to rest (:mod:`.settle`; in :func:`rollout` and the closed loop); 0: none
+    min_time_s : where the goal can be reached at rest from the start within this long [s]
+        under the swing budget, fly the minimum-time reference, tracked by the settle's LQR
+        (:mod:`.min_time`); needs ``settle_s``; 0: none
     """
 
     def __init__(self, value: ValueFunction | CoupledValue | PsiBatch,
                  grid: ActionGrid = FINE_GRID, model: Dynamics | None = None,
                  method: str = 'exact', max_swing_deg: float = 0.0,
-                 goal_horizon_m: float = 0.0, settle_s: float = 0.0) -> None:
+                 goal_horizon_m: float = 0.0, settle_s: float = 0.0,
+                 min_time_s: float = 0.0) -> None:
         if method not in ('exact', 'brute'):
             raise ConfigError(f"method must be 'exact' or 'brute', got {method!r}")
         if not (math.isfinite(max_swing_deg) and max_swing_deg >= 0.0):
@@ -78,9 +83,7 @@ class GreedyPlanner:
         if not (math.isfinite(goal_horizon_m) and goal_horizon_m >= 0.0):
             raise ConfigError(f'goal_horizon_m must be a number >= 0 (0: none), got '
                               f'{goal_horizon_m!r}')
-        if not (math.isfinite(settle_s) and 0.0 <= settle_s <= MAX_SETTLE_S):
-            raise ConfigError(f'settle_s must be a number in [0, {MAX_SETTLE_S:g}] s (0: none), '
-                              f'got {settle_s!r}')
+        check_settle(settle_s, min_time_s)
         self.goal_horizon_m = float(goal_horizon_m)
         self.value = value
         self.grid = grid
@@ -105,7 +108,8 @@ class GreedyPlanner:
         self.budget_exceeded_steps = 0
         self._hint: tuple[int, int, int] | None = None
         #: The terminal settle, or None (``settle_s`` 0).
-        self.settle = TerminalSettle(float(settle_s)) if settle_s > 0.0 else None
+        self.settle = TerminalSettle(float(settle_s), min_time_s=float(min_time_s)) \
+            if settle_s > 0.0 else None
         self._settle_response: SettleResponse | None = None
         self._warm: tuple | None = None
 
@@ -172,7 +176,8 @@ class GreedyPlanner:
     def warm_up(self) -> float:
         """Compile the per-step solvers (numba; cached on disk after the first time, about
         20 s) by choosing one budgeted action from a swinging state, on a fresh planner of the
-        same value, grid and model: a node calls this before it serves its first plan.
+        same value, grid and model, and build the settles' tables: a node calls this before
+        it serves its first plan.
         Returns the seconds it took."""
         started = time.monotonic()
         value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
@@ -180,6 +185,8 @@ class GreedyPlanner:
         model = self.model if hasattr(self.model, 'affine_one') else PaperModel()
         state = [-2.0, -2.0, 1.0, 1.0, 1.0, 0.0, 0.2, -0.2, 0.5, 0.5]
         GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
+        if self.settle is not None:
+            self.settle_run()  # the settles' LQR tables (the minimum-time one: about 0.3 s)
         return time.monotonic() - started
 
     def action_index_one(self, state) -> tuple[int, int, int]:
@@ -237,11 +244,15 @@ class GreedyPlanner:
         """Whether the settle takes over at this state (relative to the goal)."""
         return self.settle_start(state) is not None
 
-    def settle_run(self) -> SettleRun | None:
-        """A new flight's settles (:class:`.settle.SettleRun`), or None without a settle."""
+    def settle_run(self, reference: MinTimeReference | None = None, solve: bool = True
+                   ) -> SettleRun | None:
+        """A new flight's settles (:class:`.settle_run.SettleRun`: ``reference``, a
+        minimum-time reference to start with; ``solve``, whether its first step may plan
+        one), or None without a settle."""
         if self.settle is None:
             return None
-        return SettleRun(self.settle, self.settle_response(), self.max_swing_deg)
+        return SettleRun(self.settle, self.settle_response(), self.max_swing_deg, self.model,
+                         reference, solve)
 
     def aimed_states(self, states: np.ndarray) -> np.ndarray:
         """States (N, 10) with the goal moved to where the planner aims (:mod:`.aim`)."""
@@ -260,6 +271,8 @@ class Rollout:
     steps : (N,) number of steps each trajectory took
     reached : (N,) whether each arrived (by the arrival rule) within the duration
     tau : step [s]
+    references : the minimum-time reference each trajectory started with (or None), where
+        the planner has the minimum-time approach; else empty
     """
 
     states: np.ndarray
@@ -267,6 +280,7 @@ class Rollout:
     steps: np.ndarray
     reached: np.ndarray
     tau: float = TAU_S
+    references: tuple = ()
 
     @property
     def arrival_time(self) -> np.ndarray:
@@ -348,7 +362,7 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     while not reached and len(actions) < max_steps:
         k = None if settles is None else settles.step(state, len(actions))
         if settles is not None and k is not None:
-            action = settle_action(settles.response.gains, k, state)
+            action = settles.action(k, state)
             if same_model:
                 c, B = planner.model.affine_one(state)  # type: ignore[attr-defined]
             may_arrive = k == settles.last_step  # a settle counts arrival at its end
@@ -369,7 +383,8 @@ def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
     all_actions = np.zeros((max_steps, 1, 3))
     all_actions[:k, 0] = np.reshape(actions, (k, 3))
     return Rollout(states=all_states, actions=all_actions, steps=np.array([k]),
-                   reached=np.array([reached]), tau=tau)
+                   reached=np.array([reached]), tau=tau,
+                   references=() if settles is None else (settles.started_reference,))
 
 
 def _stack(rollouts: list[Rollout]) -> Rollout:
@@ -380,4 +395,5 @@ def _stack(rollouts: list[Rollout]) -> Rollout:
                    actions=np.concatenate([r.actions for r in rollouts], axis=1),
                    steps=np.concatenate([r.steps for r in rollouts]),
                    reached=np.concatenate([r.reached for r in rollouts]),
-                   tau=rollouts[0].tau)
+                   tau=rollouts[0].tau,
+                   references=sum((r.references for r in rollouts), ()))

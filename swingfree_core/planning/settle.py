@@ -13,7 +13,7 @@ that ends at rest at the goal with no swing after ``duration_s``; its actions ar
 continuous, clipped to the action limits. The
 plan ends when the settle does, if the arrival rule holds then; if it does not (another
 model, noise), the greedy policy goes on at the goal until it does, and a knock on the way
-hands back to the greedy law, which settles anew once near (:class:`SettleRun`).
+hands back to the greedy law, which settles anew once near (:class:`.settle_run.SettleRun`).
 
 It hands over only where the settle, as the linearized planning model predicts it, stays
 within :data:`ACTION_SHARE` of the action limits (a clipped LQR no longer ends at rest; the
@@ -30,12 +30,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..defaults import ACTION_LIMIT_M_S2
+from ..defaults import ACTION_LIMIT_M_S2, MAX_MIN_TIME_S, MAX_SETTLE_S
 from ..dynamics.models import PaperModel
-from .arrival import swing_amplitude_sq_one
+from ..errors import ConfigError
 
 __all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'ACTION_SHARE', 'RESTART_SWING_SHARE',
-           'SettleResponse', 'SettleRun', 'TerminalSettle', 'linearize', 'lqr_gains',
+           'SettleResponse', 'TerminalSettle', 'check_settle', 'linearize', 'lqr_gains',
            'settle_action']
 
 
@@ -54,6 +54,20 @@ class DPCost:
     w_speed: float = 0.1
     w_accel: float = 1.0
     w_terminal: float = 1e6
+
+
+def check_settle(settle_s: float, min_time_s: float = 0.0) -> None:
+    """Raise :class:`ConfigError` for a settle [s] or a minimum-time approach [s] out of
+    range, or a minimum-time approach without a settle (its LQR tracks the reference)."""
+    if not (math.isfinite(settle_s) and 0.0 <= settle_s <= MAX_SETTLE_S):
+        raise ConfigError(f'settle_s must be a number in [0, {MAX_SETTLE_S:g}] s (0: none), '
+                          f'got {settle_s!r}')
+    if not (math.isfinite(min_time_s) and 0.0 <= min_time_s <= MAX_MIN_TIME_S):
+        raise ConfigError(f'min_time_s must be a number in [0, {MAX_MIN_TIME_S:g}] s (0: '
+                          f'none), got {min_time_s!r}')
+    if min_time_s > 0.0 and settle_s <= 0.0:
+        raise ConfigError('min_time_s needs a terminal settle (settle_s > 0): its LQR '
+                          'tracks the minimum-time reference')
 
 
 def linearize(model: PaperModel) -> tuple[np.ndarray, np.ndarray]:
@@ -205,6 +219,10 @@ class TerminalSettle:
     speed_m_s: float = 3.0
     swing_deg: float = 10.0
     cost: DPCost = SETTLE_COST
+    #: The longest minimum-time approach [s] (:mod:`.min_time`): where the goal can be
+    #: reached at rest within it under the swing cap, that reference is flown instead of a
+    #: settle; 0: none.
+    min_time_s: float = 0.0
 
     @property
     def longest_s(self) -> float:
@@ -215,6 +233,11 @@ class TerminalSettle:
         """The longest settle's LQR and its response for the planning model (computed once
         per duration, load, step and cost: about 0.1 s)."""
         return _response(self.longest_s, model.load, model.tau, self.cost)
+
+    def min_time_response(self, model: PaperModel) -> SettleResponse:
+        """The LQR that tracks a minimum-time reference (the settle's cost, ``min_time_s``
+        long; a reference of ``n`` steps is tracked by its last ``n`` gains)."""
+        return _response(self.min_time_s, model.load, model.tau, self.cost)
 
     def swing_cap_deg(self, max_swing_deg: float = 0.0) -> float:
         """The swing a settle is held to [deg]: the budget ``max_swing_deg`` where there is
@@ -253,67 +276,6 @@ class TerminalSettle:
         """
         return response.swing_peak(state, k) <= math.radians(
             self.swing_cap_deg(max_swing_deg) + 1.0)
-
-
-class SettleRun:
-    """The settles of one flight, one step at a time: which step of the longest settle
-    (:class:`SettleResponse`) to fly now, or none (the greedy law). Plans
-    (:func:`.greedy.rollout`) and the closed loop (:mod:`..flight.closed_loop`) share it.
-
-    A settle starts where the state is near (:meth:`TerminalSettle.start_one`) and runs on
-    its own clock. A knock that puts the rest of it beyond the swing cap
-    (:meth:`TerminalSettle.continues`) ends it: the greedy law again, and a new settle as soon
-    as one hands over once the greedy law has damped the swing to
-    :data:`RESTART_SWING_SHARE` of the cap. A settle that has run to its end without meeting
-    the arrival rule (another model, noise) leaves the rest to the greedy law at the goal:
-    no new settle starts until the state has left the near region. Starting one at once
-    cost a whole shortest settle (1.2 s) for what was left: the finite-horizon LQR's first
-    steps are large even for a small state (its swing weights), so the shortest settles are
-    often beyond the action limits there, and the next longer one was taken.
-    """
-
-    def __init__(self, settle: TerminalSettle, response: SettleResponse,
-                 max_swing_deg: float = 0.0) -> None:
-        self.settle, self.response, self.max_swing_deg = settle, response, max_swing_deg
-        self._began: float | None = None  # when the settle under way began [steps]
-        self._first = 0  # and its first step of the longest settle
-        self._ended = False  # a settle has run to its end and the state has stayed near
-        self._knocked = False  # a knock ended the last settle, and none has started since
-
-    @property
-    def last_step(self) -> int:
-        """The longest settle's last step: a settle ends with it."""
-        return len(self.response.gains) - 1
-
-    def step(self, state, now_steps: float) -> int | None:
-        """The settle step to fly at ``now_steps`` (time in steps of the planning model,
-        from any origin) from ``state`` (10,), or None where the greedy law applies."""
-        if self._began is not None:
-            k = self._first + int(round(now_steps - self._began))
-            if k > self.last_step:
-                self._began, self._ended = None, True
-            elif k > self._first and not self.settle.continues(
-                    state, k, self.response, self.max_swing_deg):
-                self._began, self._knocked = None, True  # knocked off its course
-            else:
-                return k
-        if self._ended:
-            if self.settle.within_region(state):
-                return None
-            self._ended = False
-        if self._knocked and not self._damped(state):
-            return None
-        start = self.settle.start_one(state, self.response, self.max_swing_deg)
-        if start is not None:
-            self._began, self._first, self._knocked = float(now_steps), start, False
-        return start
-
-    def _damped(self, state) -> bool:
-        """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
-        the swing cap."""
-        cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
-        return swing_amplitude_sq_one(state[6:10], self.response.omega2) <= (
-            RESTART_SWING_SHARE * cap) ** 2
 
 
 @numba.njit(cache=True)

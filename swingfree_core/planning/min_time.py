@@ -1,0 +1,334 @@
+"""The minimum-time approach: the fastest flight to rest at the goal within the swing budget,
+on the planning model linearized at hover, tracked by the settle's LQR.
+
+Why: a finite-horizon LQR (the DP baseline, the terminal settle) minimizes a quadratic cost,
+not the largest swing; a greedy policy sees one step ahead. The trajectory that reaches the
+goal soonest with its swing amplitude within a budget rides that budget: it puts the load at
+the budget's angle, accelerates with it there, lets it swing across in a half period, and
+brakes with it at the budget's angle on the other side. From (-2,-2,1) under 8 deg it
+arrives in 3.40 s on the paper model; DP, flown that long, swings 10.1 deg
+(``docs/results.md``).
+
+How: about hover the linearized model is three independent axes, x (``p_x, v_x, theta,
+theta_dot``), y (``p_y, v_y, phi, phi_dot``) and z (``p_z, v_z``). The budget ``b`` is
+shared between the horizontal axes, ``b_x^2 + b_y^2 = b^2``, so that each axis' amplitude
+``sqrt(eta_i^2 + eta_dot_i^2 / omega^2) <= b_i`` keeps the whole amplitude within ``b``.
+For a number of steps ``n`` each axis is then a second-order cone program (Clarabel): reach
+rest at step ``n`` with every action within the limits and every amplitude within its share,
+at least effort and jerk (:data:`JERK_WEIGHT`). z is solved first: its actions scale the
+horizontal pendulums' stiffness along the way (:class:`Linearization`). Feasibility only
+grows with ``n``, so bisection on ``n`` gives the least one; the reference is the solution
+:data:`SLACK_STEPS` later.
+
+It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
+settle's LQR for the same time to go, so what the linearization misses (the pendulum's
+nonlinearity, the grid of time) is fed back. Before it is accepted it is flown once on the
+planning model itself; if the budget does not hold there it is planned again with a
+smaller share of the budget.
+
+States relative to the goal (:mod:`..dynamics.state`); metres, seconds, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from ..defaults import ACTION_LIMIT_M_S2, GRAVITY_M_S2
+from ..dynamics.protocol import Dynamics
+from .arrival import swing_amplitude_sq_one
+from .settle import linearize
+
+__all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
+           'flown_peak', 'axis_split', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
+
+#: The axes of the linearized model: state indices, then the action index. The swing angle
+#: and rate are the third and fourth state of each horizontal axis.
+AXES = (((0, 3, 7, 9), 0), ((1, 4, 6, 8), 1), ((2, 5), 2))
+#: The share of the budget a reference is first planned for. Where the planning model, flown
+#: along it, swings beyond the budget (the linearization misses a little), it is planned
+#: again for a share smaller in proportion, at most :data:`MARGIN_TRIES` times in all.
+FIRST_MARGIN = 0.99
+MARGIN_TRIES = 4
+#: What each axis' budget share must leave above its own swing at the start (the cone is
+#: asked of every step from the first on).
+_START_SHARE = 1.05
+#: The weight of the squared change of the action from one step to the next, against the
+#: squared action [1]. With it, and the slack below, the reference brakes smoothly at its
+#: end instead of in a last jolt: over ten plans on the pendulum model (five starts, 6 and
+#: 10 deg) the largest residual swing fell from 0.56 to 0.33 deg, and the largest change of
+#: action within a step from 2.9 to 1.9 m/s^2, for 0.1 s more (``docs/method.md``).
+JERK_WEIGHT = 100.0
+#: A reference is planned this many steps longer than the least feasible, the freedom the
+#: weight above needs.
+SLACK_STEPS = 5
+
+
+@dataclass(frozen=True)
+class MinTimeReference:
+    """A reference to rest at the goal: ``actions`` (n, 3) [m/s^2] and the linearized
+    model's ``states`` (n + 1, 10) along it (``states[0]`` the start, ``states[n]`` zero).
+    ``swings`` (n + 1, 4) is its swing ``(eta, eta_dot / omega)`` [rad], whose norm is the
+    free-pendulum amplitude; ``planned_swing`` [rad] the budget it was planned for (a share
+    of the budget asked for)."""
+
+    actions: np.ndarray
+    states: np.ndarray
+    swings: np.ndarray
+    planned_swing: float = math.nan
+
+    @property
+    def steps(self) -> int:
+        return len(self.actions)
+
+    @classmethod
+    def of(cls, actions: np.ndarray, states: np.ndarray, omega: float,
+           planned_swing: float = math.nan) -> 'MinTimeReference':
+        scale = np.array([1.0, 1.0, 1.0 / omega, 1.0 / omega])
+        return cls(actions, states, states[:, 6:10] * scale, planned_swing)
+
+    def peak_after(self, j: int, deviation_swings: np.ndarray) -> float:
+        """The largest swing amplitude [rad] after step ``j``, with ``deviation_swings``
+        (n - j, 4) added: the linear prediction of a deviation's share."""
+        return float(np.max(np.linalg.norm(self.swings[j + 1:] + deviation_swings, axis=1)))
+
+
+def axis_split(state, swing_rad: float, omega: float) -> tuple[float, float] | None:
+    """The budget's shares ``(b_x, b_y)`` [rad], ``b_x^2 + b_y^2 = swing_rad^2``: first what
+    each axis' swing at the start needs (its amplitude, 5% over), the rest in proportion to
+    the squared way each axis has to go (``|p_i| + 0.5 s |v_i|``). None where the start's
+    swing leaves nothing to share."""
+    x = np.asarray(state, float)
+    need = np.array([math.hypot(x[7], x[9] / omega), math.hypot(x[6], x[8] / omega)])
+    need = (_START_SHARE * need) ** 2
+    rest = swing_rad ** 2 - need.sum()
+    if rest <= 0.0:
+        return None
+    way = np.abs(x[0:2]) + 0.5 * np.abs(x[3:5])
+    share = way ** 2 / max(float(np.sum(way ** 2)), 1e-12) if way.any() else np.full(2, 0.5)
+    bx, by = np.sqrt(need + rest * share)
+    return float(bx), float(by)
+
+
+class _Axis:
+    """One axis' cone program for a given number of steps: ``x_{k+1} = a_k x_k + b u_k``,
+    with ``a_k = a + u_z,k da`` (the vertical action's share; zero for z itself)."""
+
+    def __init__(self, a: np.ndarray, da: np.ndarray, b: np.ndarray, x0: np.ndarray,
+                 amplitude: float | None, limit: float, omega: float) -> None:
+        self.a, self.da, self.b, self.x0 = a, da, b, x0
+        self.amplitude, self.limit, self.omega = amplitude, limit, omega
+
+    def solve(self, steps: int, vertical: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Actions (steps,) and states (steps + 1, n) of the least-effort feasible flight
+        under the vertical actions ``vertical`` (steps,) [m/s^2] (None: hover), or None
+        where none is feasible."""
+        n, N = len(self.x0), steps
+        nx = n * N
+        uz = np.zeros(N) if vertical is None else np.asarray(vertical, float)
+        a = self.a[None] + uz[:, None, None] * self.da[None]  # (N, n, n)
+        steps_, i = np.divmod(np.arange(nx), n)  # row n k + i: x_{k+1,i} = ...
+        k, ii, jj = np.indices((N - 1, n, n))  # a_k takes x_k (column block k - 1)
+        rows = [np.arange(nx), (n * (k + 1) + ii).ravel(), np.arange(nx),
+                nx + np.arange(n)]
+        cols = [np.arange(nx), (n * k + jj).ravel(), nx + steps_, nx - n + np.arange(n)]
+        vals = [np.ones(nx), -a[1:].ravel(), -self.b[i], np.ones(n)]
+        r0 = nx + n  # the action bounds: u <= limit, -u <= limit
+        rows += [r0 + np.arange(N), r0 + N + np.arange(N)]
+        cols += [nx + np.arange(N)] * 2
+        vals += [np.ones(N), -np.ones(N)]
+        rhs = [np.zeros(nx), np.zeros(n), np.full(2 * N, self.limit)]
+        rhs[0][:n] = a[0] @ self.x0
+        cones = [clarabel.ZeroConeT(nx + n), clarabel.NonnegativeConeT(2 * N)]
+        if self.amplitude is not None:  # (amplitude, -eta_k, -eta_dot_k / omega) in the cone
+            r1 = r0 + 2 * N + 3 * np.arange(N)
+            rows += [r1 + 1, r1 + 2]
+            cols += [n * np.arange(N) + 2, n * np.arange(N) + 3]
+            vals += [-np.ones(N), np.full(N, -1.0 / self.omega)]
+            rhs.append(np.tile([self.amplitude, 0.0, 0.0], N))
+            cones += [clarabel.SecondOrderConeT(3)] * N
+        b = np.concatenate(rhs)
+        M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(len(b), nx + N))
+        # Effort plus JERK_WEIGHT times the squared change of the action from step to step
+        # (from and back to zero at either end): upper triangle, as Clarabel takes it.
+        w = JERK_WEIGHT
+        diag = np.r_[np.zeros(nx), np.full(N, 1.0 + 2.0 * w)]
+        P = sp.diags([diag, np.r_[np.zeros(nx), np.full(N - 1, -w)]], [0, 1],
+                     shape=(nx + N, nx + N)).tocsc()
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        solution = clarabel.DefaultSolver(P, np.zeros(nx + N), M, b, cones, settings).solve()
+        if solution.status != clarabel.SolverStatus.Solved:
+            return None
+        z = np.asarray(solution.x)
+        return z[nx:], np.vstack([self.x0, z[:nx].reshape(N, n)])
+
+
+def _solve_all(axes: list[_Axis], steps: int) -> list | None:
+    """Every axis' flight of ``steps`` steps, z first (its actions set the horizontal axes'
+    pendulum), or None where one is infeasible."""
+    z = axes[2].solve(steps)
+    if z is None:
+        return None
+    out = []
+    for axis in axes[:2]:
+        solved = axis.solve(steps, z[0])
+        if solved is None:
+            return None
+        out.append(solved)
+    return out + [z]
+
+
+def _least_steps(axes: list[_Axis], longest: int, lo: int, guess: int
+                 ) -> tuple[int, list] | None:
+    """The least number of steps in (``lo``, ``longest``] at which every axis is feasible
+    (``lo`` steps being known infeasible), with the axes' solutions there; None where even
+    ``longest`` is not. The search tries ``guess`` first, then bisects: the cone programs are
+    the cost, and the longest is the dearest of them."""
+    hi = min(max(guess, lo + 1), longest)
+    best = _solve_all(axes, hi)
+    if best is None:
+        lo, hi = hi, longest
+        best = None if lo == longest else _solve_all(axes, hi)
+        if best is None:
+            return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        solved = _solve_all(axes, mid)
+        if solved is None:
+            lo = mid
+        else:
+            hi, best = mid, solved
+    return hi, best
+
+
+def _guess_steps(state: np.ndarray, split: tuple[float, float], tau: float) -> int:
+    """A first try [steps]: 1.3 times the slower horizontal axis' rest-to-rest time at the
+    acceleration that hangs the load at its share of the budget (a rough estimate: the
+    planned flights took 0.75-0.9 of it from rest)."""
+    t = 0.0
+    for (idx, _), share in zip(AXES[:2], split):
+        accel = GRAVITY_M_S2 * math.tan(max(share, 1e-3))
+        t = max(t, 2.0 * math.sqrt(abs(state[idx[0]]) / accel) + abs(state[idx[1]]) / accel)
+    return int(math.ceil(1.3 * t / tau)) + 1
+
+
+@dataclass(frozen=True)
+class Linearization:
+    """The planning model about hover: ``x' = (A + u_z dA) x + B u``. The vertical action
+    ``u_z`` [m/s^2] scales the pendulum's stiffness (the paper's equations take ``g - u_z``,
+    the pendulum's ``g + u_z``), exactly affinely on both planning models."""
+
+    A: np.ndarray
+    dA: np.ndarray
+    B: np.ndarray
+
+    @classmethod
+    def of(cls, model: Dynamics) -> 'Linearization':
+        """``model``'s linearization: :func:`.settle.linearize`'s ``A`` and ``B``, and ``dA``
+        as the change of ``A`` under a vertical action of 1 m/s^2."""
+        A, B = linearize(model)  # type: ignore[arg-type]
+        zero, up, eps = np.zeros(10), np.array([0.0, 0.0, 1.0]), 1e-6
+        base = model.step(zero, up)
+        A_up = np.stack([(model.step(zero + eps * e, up) - base) / eps for e in np.eye(10)],
+                        axis=-1)
+        return cls(A, A_up - A, B)
+
+
+def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
+          longest: int, limit: float, omega: float, tau: float, lo: int = 0
+          ) -> tuple[int, MinTimeReference] | None:
+    """The least feasible number of steps above ``lo`` and the reference :data:`SLACK_STEPS`
+    longer (or at the least, where that is beyond ``longest``)."""
+    axes = []
+    for (idx, u), amplitude in zip(AXES, (*split, None)):
+        sel = np.ix_(list(idx), list(idx))
+        axes.append(_Axis(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
+                          amplitude, limit, omega))
+    guess = _guess_steps(state, split, tau) if lo == 0 else lo + 2 * SLACK_STEPS
+    found = _least_steps(axes, longest, lo, guess)
+    if found is None:
+        return None
+    least, solutions = found
+    steps = least
+    if least + SLACK_STEPS <= longest:
+        slack = _solve_all(axes, least + SLACK_STEPS)
+        if slack is not None:
+            steps, solutions = least + SLACK_STEPS, slack
+    actions = np.zeros((steps, 3))
+    states = np.zeros((steps + 1, 10))
+    for (idx, u), (a, x) in zip((AXES[0], AXES[1], AXES[2]), solutions):
+        actions[:, u] = a
+        states[:, list(idx)] = x
+    return least, MinTimeReference.of(actions, states, omega, math.hypot(*split))
+
+
+def _decoupled(lin: Linearization) -> bool:
+    """Whether the linearization is the three independent axes :data:`AXES` assumes."""
+    mask = np.zeros((10, 10), bool)
+    bmask = np.zeros((10, 3), bool)
+    for idx, u in AXES:
+        mask[np.ix_(list(idx), list(idx))] = True
+        bmask[list(idx), u] = True
+    return bool(np.all(lin.A[~mask] == 0.0) and np.all(lin.dA[~mask] == 0.0)
+                and np.all(lin.B[~bmask] == 0.0))
+
+
+def min_time_reference(state, swing_rad: float, model: Dynamics, lin: Linearization,
+                       gains: np.ndarray, limit: float) -> MinTimeReference | None:
+    """The minimum-time reference from ``state`` (10,) to rest at the goal, at most
+    ``len(gains)`` steps long, its swing amplitude within ``swing_rad`` [rad] and every
+    action component within ``limit`` [m/s^2] on the linearized model ``lin``, and
+    within ``swing_rad`` when ``model`` (the planning model) flies it tracked by ``gains``
+    (the settle's LQR, whose last steps are those of a shorter settle). None where none is.
+    """
+    if not _decoupled(lin):
+        raise ValueError('the minimum-time approach needs a linearization whose x, y and z '
+                         'axes are independent')
+    x0 = np.asarray(state, float)
+    load = model.load
+    omega = math.sqrt(load.gravity / load.cable_length)
+    least, margin = 0, FIRST_MARGIN
+    for _ in range(MARGIN_TRIES):  # a smaller share needs at least as many steps
+        split = axis_split(x0, margin * swing_rad, omega)
+        if split is None:
+            return None
+        planned = _plan(lin, x0, split, len(gains), limit, omega, model.tau, max(least - 1, 0))
+        if planned is None:
+            return None
+        least, reference = planned
+        flown = flown_peak(reference, model, gains, x0)
+        if flown <= swing_rad:
+            return reference
+        # The flown swing grows about in proportion to the planned one.
+        margin *= min(FIRST_MARGIN * swing_rad / flown, 0.98)
+    return None
+
+
+def tracking_action(reference: MinTimeReference, gains: np.ndarray, j: int, state
+                    ) -> np.ndarray:
+    """The action [m/s^2] (3,) at the reference's step ``j`` from ``state`` (10,): its own,
+    corrected by the LQR of the same time to go (the last ``n`` of ``gains``), unclipped."""
+    k = len(gains) - reference.steps + j
+    return reference.actions[j] - gains[k] @ (np.asarray(state, float) - reference.states[j])
+
+
+def flown_peak(reference: MinTimeReference, model: Dynamics, gains: np.ndarray, state,
+               limit: float = ACTION_LIMIT_M_S2) -> float:
+    """The largest swing amplitude [rad] when ``model`` flies ``reference`` from ``state``,
+    tracked by ``gains``, with the actions clipped to ``limit`` [m/s^2]."""
+    load = model.load
+    omega2 = load.gravity / load.cable_length
+    x = np.asarray(state, float)
+    peak = 0.0
+    for j in range(reference.steps):
+        a = np.clip(tracking_action(reference, gains, j, x), -limit, limit)
+        x = model.step(x, a)
+        peak = max(peak, swing_amplitude_sq_one(x[6:10], omega2))
+    return math.sqrt(peak)

@@ -1,0 +1,174 @@
+"""The settles of one flight: when the LQR settle or the minimum-time approach flies, and
+when the greedy law does. Plans (:func:`.greedy.rollout`) and the closed loop
+(:mod:`..flight.closed_loop`) share it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..defaults import ACTION_LIMIT_M_S2
+from ..dynamics.protocol import Dynamics
+from .arrival import swing_amplitude_sq_one
+from .min_time import Linearization, MinTimeReference, min_time_reference, tracking_action
+from .settle import (
+    ACTION_SHARE,
+    RESTART_SWING_SHARE,
+    SettleResponse,
+    TerminalSettle,
+    settle_action,
+)
+
+__all__ = ['SettleRun', 'forget_planned']
+
+#: The references planned lately, by start, cap and planning model: plans from one start
+#: (a batch of trials, a node asked twice) solve the cone programs once.
+_PLANNED: dict[tuple, MinTimeReference | None] = {}
+_PLANNED_MAX = 256
+
+
+def forget_planned() -> None:
+    """Empty the cache of recent references, so the next plans solve theirs anew (for
+    measuring what a plan costs)."""
+    _PLANNED.clear()
+
+
+class SettleRun:
+    """The settles of one flight, one step at a time: which step of which settle to fly
+    now, or none (the greedy law).
+
+    A settle starts where the state is near (:meth:`TerminalSettle.start_one`) and runs on
+    its own clock. With a minimum-time approach (``TerminalSettle.min_time_s``), the first
+    step tries a minimum-time reference (:mod:`.min_time`) from the start; where one exists
+    the whole flight follows it, tracked by the settle's LQR.
+
+    Only the start tries it. Tried again on the way (every half second) it took the
+    noise-free plan from (-20,-20,15) under 15 deg from 8.58 s to 7.60 s, but under the
+    noisy model's 5% state noise the references were knocked off, and 98 of 100 trials
+    arrived instead of 99 (``docs/method.md``). A start-only try also keeps every later
+    tick of the closed loop free of the solver.
+
+    A knock that puts the rest of a settle beyond the swing cap
+    (:meth:`TerminalSettle.continues`; for a reference, its own swing plus the LQR's
+    predicted answer to the deviation from it) ends it: the greedy law again, and a
+    new settle as soon as one hands over once the greedy law has damped the swing to
+    :data:`RESTART_SWING_SHARE` of the cap. A settle that has run to its end without meeting
+    the arrival rule (another model, noise) leaves the rest to the greedy law at the goal:
+    no new settle starts until the state has left the near region. Starting one at once
+    cost a whole shortest settle (1.2 s) for what was left: the finite-horizon LQR's first
+    steps are large even for a small state (its swing weights), so the shortest settles are
+    often beyond the action limits there, and the next longer one was taken.
+
+    Parameters
+    ----------
+    settle : when settles hand over
+    response : the LQR settle's response on the planning model
+    max_swing_deg : the swing budget [deg], 0: none (the settle's own cap then)
+    model : the planning model; needed for the minimum-time approach
+    reference : the minimum-time reference to fly from the first step, already planned (the
+        closed loop flies its plan's); None: plan one there, if ``solve``
+    solve : whether the first step may plan a reference (cone programs, tens to hundreds of
+        milliseconds: the closed loop's ticks never do)
+    """
+
+    def __init__(self, settle: TerminalSettle, response: SettleResponse,
+                 max_swing_deg: float = 0.0, model: Dynamics | None = None,
+                 reference: MinTimeReference | None = None, solve: bool = True) -> None:
+        self.settle, self.response, self.max_swing_deg = settle, response, max_swing_deg
+        self._began: float | None = None  # when the settle under way began [steps]
+        self._first = 0  # and its first step of its response
+        self._ended = False  # a settle has run to its end and the state has stayed near
+        self._knocked = False  # a knock ended the last settle, and none has started since
+        self._active = response  # the response of the settle under way
+        #: The minimum-time reference under way, or None (an LQR settle, or none).
+        self.reference: MinTimeReference | None = None
+        self._min_time = None
+        if settle.min_time_s > 0.0:
+            if model is None:
+                raise ValueError('the minimum-time approach needs the planning model')
+            self._min_time = (model, settle.min_time_response(model),  # type: ignore[arg-type]
+                              Linearization.of(model))
+        self._min_time_due = self._min_time is not None  # the first step tries it
+        self._given, self._solve = reference, solve
+        #: The reference the flight started with, or None.
+        self.started_reference: MinTimeReference | None = None
+
+    @property
+    def last_step(self) -> int:
+        """The last step of the settle under way's response: the settle ends with it."""
+        return len(self._active.gains) - 1
+
+    def step(self, state, now_steps: float) -> int | None:
+        """The settle step to fly at ``now_steps`` (time in steps of the planning model,
+        from any origin) from ``state`` (10,), or None where the greedy law applies."""
+        if self._began is not None:
+            k = self._first + int(round(now_steps - self._began))
+            if k > self.last_step:
+                self._began, self._ended, self.reference = None, True, None
+            elif k > self._first and not self._continues(state, k):
+                self._began, self._knocked, self.reference = None, True, None
+            else:
+                return k
+        if self._ended:
+            if self.settle.within_region(state):
+                return None
+            self._ended = False
+        if self._knocked and not self._damped(state):
+            return None
+        start = self._start_min_time(state)
+        if start is None:
+            self._active = self.response
+            start = self.settle.start_one(state, self.response, self.max_swing_deg)
+        if start is not None:
+            self._began, self._first, self._knocked = float(now_steps), start, False
+        return start
+
+    def action(self, k: int, state) -> np.ndarray:
+        """The acceleration [m/s^2] (3,) at step ``k`` of the settle under way, from
+        ``state`` (10,), clipped to the action limits."""
+        if self.reference is None:
+            return settle_action(self._active.gains, k, state)
+        return np.clip(tracking_action(self.reference, self._active.gains, k - self._first,
+                                       state), -ACTION_LIMIT_M_S2, ACTION_LIMIT_M_S2)
+
+    def _start_min_time(self, state) -> int | None:
+        """At the flight's first step, start a minimum-time reference where one exists:
+        its first step of its response, or None."""
+        if self._min_time is None or not self._min_time_due:
+            return None
+        self._min_time_due = False
+        model, response, lin = self._min_time
+        reference = self._given
+        if reference is None and self._solve:
+            cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
+            key = (tuple(float(x) for x in state), cap, getattr(model, 'name', ''),
+                   getattr(model, 'load', None), model.tau, len(response.gains))
+            if key not in _PLANNED:
+                if len(_PLANNED) >= _PLANNED_MAX:
+                    del _PLANNED[next(iter(_PLANNED))]
+                _PLANNED[key] = min_time_reference(
+                    np.asarray(state, float), cap, model, lin, response.gains,
+                    ACTION_SHARE * ACTION_LIMIT_M_S2)
+            reference = _PLANNED[key]
+        if reference is None or reference.steps > len(response.gains):
+            return None
+        self.reference = self.started_reference = reference
+        self._active = response
+        return len(response.gains) - reference.steps
+
+    def _continues(self, state, k: int) -> bool:
+        if self.reference is None:
+            return self.settle.continues(state, k, self._active, self.max_swing_deg)
+        j = k - self._first
+        deviation = np.asarray(state, float) - self.reference.states[j]
+        peak = self.reference.peak_after(j, self._active.swing_tails[k] @ deviation)
+        return peak <= math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + 1.0)
+
+    def _damped(self, state) -> bool:
+        """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
+        the swing cap."""
+        cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
+        return swing_amplitude_sq_one(state[6:10], self.response.omega2) <= (
+            RESTART_SWING_SHARE * cap) ** 2
