@@ -24,6 +24,7 @@ swingfree_planner:
     max_swing_deg: 0.0        # deg, swing budget: actions keep the predicted swing within it; 0 = none
     goal_horizon: 0.0         # m, plans aim at most this far along the way to the goal; 0 = at the goal
     settle_s: 0.0             # s, near the goal a finite-horizon LQR this long flies to rest; 0 = none
+    min_time_s: 0.0           # s, fly the minimum-time trajectory where it reaches the goal within this long; 0 = none
     planning_model: paper     # paper (the paper's equations) or pendulum (the pendulum's)
     swing_feedback_gain: 0.05 # closed loop: the share of the measured swing's disagreement with the model taken in each tick
     mocap_noise_std: 0.001    # m, the swing filter's noise floor (it learns the real one)

@@ -9,7 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from .cli_args import ANGLE_DEG, POSITION, SPEED, number_arg, trial_arg
-from .defaults import ACTION_STEP_M_S2, CABLE_LENGTH_M, MAX_DURATION_S, MAX_SETTLE_S
+from .defaults import (
+    ACTION_STEP_M_S2,
+    CABLE_LENGTH_M,
+    MAX_DURATION_S,
+    MAX_MIN_TIME_S,
+    MAX_SETTLE_S,
+)
 from .dynamics.models import SIMULATOR_NAMES
 from .dynamics.planning_models import PLANNING_MODEL_NAMES, make_planning_model
 from .dynamics.state import LoadParams, make_state
@@ -49,6 +55,10 @@ def add_plan(sub) -> None:
                    help='aim at most this far along the way to the goal [m]; 0: at it')
     p.add_argument('--settle', type=number_arg(0.0, MAX_SETTLE_S), default=0.0,
                    help='fly the last stretch by a finite-horizon LQR this long [s]; 0: none')
+    p.add_argument('--min-time', type=number_arg(0.0, MAX_MIN_TIME_S), default=0.0,
+                   help='where the goal can be reached at rest within this long [s] under the '
+                        'budget, fly the minimum-time trajectory (needs --settle; node '
+                        'parameter min_time_s); 0: none')
     p.add_argument('--planning-model', choices=PLANNING_MODEL_NAMES, default='paper',
                    help="the model the planner predicts with: the paper's equations or the "
                         "pendulum's (node parameter planning_model)")
@@ -68,7 +78,7 @@ def cmd_plan(args) -> int:
                             make_planning_model(args.planning_model, load),
                             method='brute' if args.brute_force else 'exact',
                             max_swing_deg=args.max_swing_deg, goal_horizon_m=args.goal_horizon,
-                            settle_s=args.settle)
+                            settle_s=args.settle, min_time_s=args.min_time)
     start = make_state(np.subtract(args.start, args.goal), args.velocity, np.radians(args.swing))
     result = rollout(planner, simulator, start[None], args.max_duration,
                      ArrivalRule.for_load(load))
@@ -76,13 +86,17 @@ def cmd_plan(args) -> int:
     summary = TrajectorySummary.of_states(states, result.tau, bool(result.reached[0])).as_dict(
         'reached', 'arrival_time_s', 'final_distance_m', 'final_swing_deg', 'max_swing_deg',
         'steps')
+    followed = bool(result.references and result.references[0] is not None)
+    if args.min_time > 0.0:  # whether the goal was within reach of the minimum-time approach
+        summary['minimum_time'] = followed
     if args.out:
         write_trajectory_csv(args.out, states, actions, result.tau, np.asarray(args.goal))
         summary['csv'] = str(args.out)
     if args.plot:
         from .evaluation.plots import plot_trajectory
         plot_trajectory(args.plot, states, actions, result.tau,
-                        title=f'greedy plan from {tuple(args.start)} ({args.simulator})')
+                        title=f"{'minimum-time' if followed else 'greedy'} plan from "
+                              f'{tuple(args.start)} ({args.simulator})')
         summary['plot'] = str(args.plot)
     if args.json:
         print(json.dumps(summary))

@@ -94,7 +94,8 @@ class PlannerNode(Node):
                                                          tau=1.0 / self.rate_hz),
                                      max_swing_deg=p['max_swing_deg'],
                                      goal_horizon_m=p['goal_horizon'],
-                                     settle_s=p['settle_s'])
+                                     settle_s=p['settle_s'],
+                                     min_time_s=p['min_time_s'])
         warm_up_s = self.planner.warm_up()  # the first plan must not wait for a compiler
         self.estimator = MocapStateEstimator(
             window=p['velocity_window'],
@@ -323,7 +324,7 @@ class PlannerNode(Node):
                                        f'{1e3 * (installed - t0):.0f} ms late')
             with self.lock:
                 plan_id = self.supervisor.start(plan, t0, installed)
-                self.feedback.start(plan.goal, t0, plan_id, arrival_rule)
+                self.feedback.start(plan.goal, t0, plan_id, arrival_rule, plan.reference)
                 events = self.supervisor.pop_events()
             self.recorder.start_flight(plan_id, t0)
             self.path_pub.publish(path)

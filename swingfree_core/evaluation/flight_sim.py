@@ -210,7 +210,7 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
         s0 = np.concatenate([ref_p, ref_v, swing0])
         plan = plan_flight(planner, s0, goal, max_duration, arrival)
         policy = ClosedLoopPolicy(planner, goal, ref_p, ref_v, arrival, t0=t_start,
-                                  feedback_gain=feedback_gain)
+                                  feedback_gain=feedback_gain, reference=plan.reference)
         gains = dp_lqr(plan.duration, paper).gains if method == 'dp' else []  # type: ignore
         times, states = [], []
         # Until ``hold_s`` after the later of the plan's end and the true arrival (within

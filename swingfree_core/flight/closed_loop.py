@@ -45,7 +45,7 @@ from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
-from ..planning.settle import settle_action
+from ..planning.min_time import MinTimeReference
 from .plan import Setpoint
 
 __all__ = ['ClosedLoopPolicy', 'TickResult']
@@ -73,11 +73,14 @@ class ClosedLoopPolicy:
     arrival : arrival rule (relative states)
     t0 : time the flight starts [s], for ``time_from_start``
     feedback_gain : observer gain on the measured swing per tick, in (0, 1]
+    reference : the plan's minimum-time reference (:attr:`.plan.FlightPlan.reference`),
+        flown from the first tick, tracked on the measured swing; no tick plans one
     """
 
     def __init__(self, planner: GreedyPlanner, goal, position, velocity,
                  arrival: ArrivalRule, t0: float = 0.0,
-                 feedback_gain: float = SWING_FEEDBACK_GAIN) -> None:
+                 feedback_gain: float = SWING_FEEDBACK_GAIN,
+                 reference: MinTimeReference | None = None) -> None:
         self.planner = planner
         self.goal = np.asarray(goal, float).copy()
         self.position = np.asarray(position, float).copy()
@@ -91,7 +94,7 @@ class ClosedLoopPolicy:
         self._action = np.zeros(3)
         self.feedback_gain = float(feedback_gain)
         self.used_swing: np.ndarray | None = None  # what the policy used at the last tick
-        self._settles = planner.settle_run()
+        self._settles = planner.settle_run(reference, solve=False)
 
     def relative_state(self, swing: np.ndarray) -> np.ndarray:
         """The state the policy sees: reference relative to the goal, with ``swing`` =
@@ -134,13 +137,13 @@ class ClosedLoopPolicy:
 
     def _settle_action(self, now: float, state: np.ndarray) -> np.ndarray | None:
         """The terminal settle's action at ``now`` [s], or None where the greedy action
-        applies (:class:`..planning.settle.SettleRun`: a settle runs on its own clock from
+        applies (:class:`..planning.settle_run.SettleRun`: a settle runs on its own clock from
         where the state is near; once one has ended, the greedy law goes on at the goal
         until the state leaves the near region)."""
         if self._settles is None:
             return None
         k = self._settles.step(state, now / self.tau)
-        return None if k is None else settle_action(self._settles.response.gains, k, state)
+        return None if k is None else self._settles.action(k, state)
 
     def model_swing(self, swing: np.ndarray, action: np.ndarray) -> np.ndarray:
         """The swing one step later as the planning model predicts it from ``swing`` under

@@ -13,6 +13,7 @@ World frame ENU, metres, seconds, radians.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 
@@ -22,6 +23,7 @@ from ..defaults import SWING_FEEDBACK_GAIN
 from ..dynamics.state import ETA, ETA_DOT, STATE_DIM, P, V, load_offset
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner
+from ..planning.min_time import MinTimeReference
 from .closed_loop import ClosedLoopPolicy
 from .geofence import Geofence
 from .plan import Setpoint
@@ -45,6 +47,7 @@ class _Pending:
     t0: float
     plan_id: int
     arrival: ArrivalRule
+    reference: MinTimeReference | None = None
 
 
 class ClosedLoopFlight:
@@ -69,9 +72,12 @@ class ClosedLoopFlight:
         self.ticks = 0
         self.dead_reckoned_ticks = 0
 
-    def start(self, goal, t0: float, plan_id: int, arrival: ArrivalRule) -> None:
-        """Fly to ``goal`` from ``t0`` on (a pending start replaces an earlier one)."""
-        self._pending = _Pending(np.asarray(goal, float).copy(), float(t0), plan_id, arrival)
+    def start(self, goal, t0: float, plan_id: int, arrival: ArrivalRule,
+              reference: MinTimeReference | None = None) -> None:
+        """Fly to ``goal`` from ``t0`` on (a pending start replaces an earlier one), along
+        the plan's minimum-time ``reference`` where it has one."""
+        self._pending = _Pending(np.asarray(goal, float).copy(), float(t0), plan_id, arrival,
+                                 reference)
 
     def stop(self) -> None:
         self.policy = self._pending = self.plan_id = None
@@ -91,6 +97,7 @@ class ClosedLoopFlight:
         ghost = ClosedLoopPolicy(self.planner, p.goal, p.position, p.velocity, p.arrival,
                                  feedback_gain=p.feedback_gain)
         ghost._t_last, ghost._action, ghost.used_swing = p._t_last, p._action, p.used_swing
+        ghost._settles = copy.copy(p._settles)  # the settle or reference under way goes on
         s = np.asarray(swing, float)
         t = now
         for _ in range(max(int(round((t_start - now) / ghost.tau)), 0)):
@@ -121,7 +128,8 @@ class ClosedLoopFlight:
                 return ClosedLoopTick(None)
             self.policy = ClosedLoopPolicy(self.planner, start.goal, position, velocity,
                                            start.arrival, t0=start.t0,
-                                           feedback_gain=self.feedback_gain)
+                                           feedback_gain=self.feedback_gain,
+                                           reference=start.reference)
             self.plan_id, self._pending = start.plan_id, None
         if self.policy is None:
             return ClosedLoopTick(None)

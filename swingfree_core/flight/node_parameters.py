@@ -74,6 +74,11 @@ PLANNER_PARAMETERS = {
                            'within 80% of the action limits and the swing budget; 0: none '
                            "(the paper's rule) [s]", minimum=0.0,
                       maximum=d.MAX_SETTLE_S),
+    'min_time_s': Param(0.0, 'where the goal can be reached at rest from the start within '
+                             'this long under the swing budget (without one, 10 deg), fly the '
+                             "minimum-time trajectory, tracked by the settle's LQR; needs "
+                             "settle_s; 0: none (the paper's rule) [s]", minimum=0.0,
+                        maximum=d.MAX_MIN_TIME_S),
     'planning_model': Param('paper', "the model plans predict with: paper (the paper's "
                                      "equations, in which accelerating down stiffens the "
                                      "pendulum); pendulum (the pendulum's equations, in which it "

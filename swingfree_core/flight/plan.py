@@ -16,6 +16,7 @@ from ..dynamics.protocol import Dynamics
 from ..dynamics.state import ETA, STATE_DIM, P, V, load_offset
 from ..planning.arrival import ArrivalRule
 from ..planning.greedy import GreedyPlanner, rollout
+from ..planning.min_time import MinTimeReference
 from ..planning.summary import TrajectorySummary
 from .geofence import Geofence, PlanningError, check_finite
 
@@ -44,6 +45,8 @@ class FlightPlan:
     actions : (T, 3) accelerations [m/s^2], each held for ``tau``
     tau : step [s]
     reached : whether the plan meets the arrival rule at its end
+    reference : the minimum-time reference the plan follows (relative to the goal), or None;
+        the closed loop flies the same one
     """
 
     goal: np.ndarray
@@ -51,6 +54,7 @@ class FlightPlan:
     actions: np.ndarray
     tau: float
     reached: bool
+    reference: MinTimeReference | None = None
 
     @property
     def duration(self) -> float:
@@ -132,7 +136,8 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
     states = states.copy()
     states[:, P] += goal
     plan = FlightPlan(goal=goal, states=states, actions=actions.copy(), tau=result.tau,
-                      reached=bool(result.reached[0]))
+                      reached=bool(result.reached[0]),
+                      reference=result.references[0] if result.references else None)
     if not plan.reached:
         left = np.linalg.norm(states[-1, P] - goal)
         raise PlanningError(f'cannot arrive within max_duration {max_duration:g} s '

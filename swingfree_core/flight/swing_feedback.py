@@ -89,10 +89,11 @@ class SwingFeedback:
         setpoint = result.setpoint if result.setpoint is not None else reference
         return FeedbackTick(setpoint, swing, result.notes)
 
-    def start(self, goal, t0: float, plan_id: int, arrival) -> None:
-        """A new plan: in closed loop, its policy takes over at ``t0``."""
+    def start(self, goal, t0: float, plan_id: int, arrival, reference=None) -> None:
+        """A new plan: in closed loop, its policy takes over at ``t0`` (along the plan's
+        minimum-time ``reference``, if any)."""
         if self.flight is not None:
-            self.flight.start(goal, t0, plan_id, arrival)
+            self.flight.start(goal, t0, plan_id, arrival, reference)
 
     def predicted_start(self, now: float, t_start: float, swing) -> np.ndarray | None:
         """Where the flying closed loop will be at ``t_start`` (None: none flies)."""
