@@ -1,7 +1,8 @@
 """The coupled preset flown in closed loop (the node's law, without ROS) on the tracking
-vehicle and on the MuJoCo quadrotor, nominal and with a 40 deg/s knock at 3 s, from
-(-2,-2,1) (or each ``--start``) to (0,0,1), against the paper preset: arrival, max swing,
-residual swing.
+vehicle and on the MuJoCo quadrotor, also with the pendulum planning model and with the
+minimum-time approach (``min_time_s: 6``, the plan's reference flown), nominal and with a
+40 deg/s knock at 3 s, from (-2,-2,1) (or each ``--start``) to (0,0,1), against the paper
+preset: arrival, max swing, residual swing.
 
     python bench/coupled_closed_loop.py [--start X Y Z [X Y Z ...]]
 """
@@ -29,7 +30,12 @@ def planners() -> dict:
             'coupled, no settle': GreedyPlanner(coupled, max_swing_deg=10.0),
             'coupled preset, pendulum planning model': GreedyPlanner(
                 coupled, model=make_planning_model('pendulum'), max_swing_deg=10.0,
-                settle_s=1.2)}
+                settle_s=1.2),
+            'coupled preset, minimum time': GreedyPlanner(
+                coupled, max_swing_deg=10.0, settle_s=1.2, min_time_s=6.0),
+            'coupled preset, pendulum planning model, minimum time': GreedyPlanner(
+                coupled, model=make_planning_model('pendulum'), max_swing_deg=10.0,
+                settle_s=1.2, min_time_s=6.0)}
 
 
 def main() -> None:

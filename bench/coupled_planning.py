@@ -3,8 +3,11 @@ preset in the same run.
 
 * one 750-step-capped plan from (-2,-2,1) on the planner's own planning model (``rollout``,
   as a node plans), for the paper preset, the coupled value without a budget, and with
-  budgets of 10 and 6 deg (the coupled ones with the preset's 1.2 s settle), and under 10 deg
-  with the pendulum planning model;
+  budgets of 10 and 6 deg (the coupled ones with the preset's 1.2 s settle), under 10 deg
+  with the pendulum planning model, and under 10 and 6 deg with the 6 s minimum-time
+  approach (its plan includes the cone programs; ``action_us`` is the greedy law's along that
+  plan, as a tick after a knock would choose it, ``reference_tick_us`` a tick that tracks
+  the reference: the knock check and the tracking action);
 * one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
   the per-tick cost of the policy, and of it the budget's governor alone;
 * one plan from (-20,-20,15) with the 15 deg budget and the settle, and one that takes all
@@ -24,30 +27,50 @@ from pathlib import Path
 import numpy as np
 
 from swingfree_core.dynamics.planning_models import make_planning_model
+from swingfree_core.planning import settle_run
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
-CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0, 'paper'),
-         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2, 'paper'),
-         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2, 'paper'),
-         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 0.0, 1.2, 'paper'),
+CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0, 'paper', 0.0),
+         'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2, 'paper', 0.0),
+         'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2, 'paper', 0.0),
+         'coupled, 6 deg': ('psi_coupled.yaml', 6.0, 0.0, 1.2, 'paper', 0.0),
          'coupled, 10 deg, pendulum planning model': ('psi_coupled.yaml', 10.0, 0.0, 1.2,
-                                                      'pendulum')}
+                                                      'pendulum', 0.0),
+         'coupled, 10 deg, minimum-time approach': ('psi_coupled.yaml', 10.0, 0.0, 1.2,
+                                                    'paper', 6.0),
+         'coupled, 6 deg, minimum-time approach': ('psi_coupled.yaml', 6.0, 0.0, 1.2,
+                                                   'paper', 6.0)}
 
 
 def planner(name: str) -> GreedyPlanner:
-    file, budget, horizon, settle, planning_model = CASES[name]
+    file, budget, horizon, settle, planning_model, min_time = CASES[name]
     return GreedyPlanner(load_psi_file(PARAMS / file), model=make_planning_model(planning_model),
-                         max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
+                         max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle,
+                         min_time_s=min_time)
 
 
-def plan_ms(p: GreedyPlanner, start) -> tuple[float, np.ndarray]:
+def plan_ms(p: GreedyPlanner, start) -> tuple[float, np.ndarray, object]:
     state = np.zeros((1, 10))
     state[0, :3] = start
+    settle_run.forget_planned()  # every plan solves its cone programs anew
     t0 = time.perf_counter()
     result = rollout(p, p.model, state)
-    return 1e3 * (time.perf_counter() - t0), result.trajectory(0)[0]
+    reference = result.references[0] if result.references else None
+    return 1e3 * (time.perf_counter() - t0), result.trajectory(0)[0], reference
+
+
+def reference_tick_us(p: GreedyPlanner, states: np.ndarray, reference) -> float:
+    """A closed-loop tick along a minimum-time plan: the settle run's step (its knock check)
+    and the tracking action, per state [us]."""
+    run = p.settle_run(reference, solve=False)
+    t0 = time.perf_counter()
+    for k, s in enumerate(states[:-1]):
+        j = run.step(s, k)
+        if j is not None:
+            run.action(j, s)
+    return 1e6 * (time.perf_counter() - t0) / (len(states) - 1)
 
 
 def main() -> None:
@@ -57,7 +80,7 @@ def main() -> None:
     out: dict = {}
     for _ in range(args.repeats):  # interleaved, so load changes hit every case alike
         for name in CASES:
-            ms, states = plan_ms(planner(name), (-2.0, -2.0, 1.0))
+            ms, states, reference = plan_ms(planner(name), (-2.0, -2.0, 1.0))
             p = planner(name)
             t0 = time.perf_counter()
             for s in states:
@@ -67,6 +90,9 @@ def main() -> None:
                                         'governor_us': []})
             row['plan_ms'].append(ms)
             row['action_us'].append(tick_us)
+            if reference is not None:
+                row.setdefault('reference_tick_us', []).append(
+                    reference_tick_us(p, states, reference))
             if p.aim.governor is not None:  # the budget's aim alone, along the same plan
                 t0 = time.perf_counter()
                 for s in states:
@@ -77,7 +103,7 @@ def main() -> None:
     for _ in range(max(3, args.repeats // 3)):
         far.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=15.0, settle_s=1.2),
                            (-20.0, -20.0, 15.0))[0])
-        ms, states = plan_ms(GreedyPlanner(coupled, max_swing_deg=4.0, settle_s=1.2),
+        ms, states, _ = plan_ms(GreedyPlanner(coupled, max_swing_deg=4.0, settle_s=1.2),
                              (-20.0, -20.0, 15.0))
         full.append((ms, len(states) - 1))
     base = statistics.median(out['paper preset']['plan_ms'])
@@ -86,7 +112,9 @@ def main() -> None:
                       'action_us': round(statistics.median(r['action_us']), 1),
                       'action_p_max_us': round(max(r['action_us']), 1),
                       **({'governor_us': round(statistics.median(r['governor_us']), 1)}
-                         if r['governor_us'] else {})}
+                         if r['governor_us'] else {}),
+                      **({'reference_tick_us': round(statistics.median(r['reference_tick_us']), 1)}
+                         if r.get('reference_tick_us') else {})}
                for name, r in out.items()}
     summary['coupled, 15 deg, from (-20,-20,15)'] = {'plan_ms': round(statistics.median(far), 1)}
     summary['coupled, 4 deg, from (-20,-20,15)'] = {

@@ -32,8 +32,13 @@ def test_front_rows_of_one_case():
     assert dp[0][1] > dp[-1][1], 'a longer DP trajectory swings less'
     methods = {r['method'] for r in rows}
     assert {'DP', 'ZV', 'ZVD', 'cubic', 'minimum jerk'} <= methods
+    for budget in (10.0, 6.0):  # the minimum-time rows: sooner, within the budget, all won
+        fast = by[('coupled, minimum time', budget)]
+        assert fast['arrival_time_s'] < by[('coupled', budget)]['arrival_time_s']
+        assert fast['worst_max_swing_deg'] <= budget
     verdict = front_verdict(rows)
-    assert len(verdict) == 3
+    assert len(verdict) == 6  # three budgets, with and without the minimum-time approach
+    assert all(v['no_more_swing'] for v in verdict if v['method'] == 'coupled, minimum time')
     for v in verdict:
         if v['DP'] is not None:
             assert v['no_more_swing'] == (v['max_swing_deg'] <= min(

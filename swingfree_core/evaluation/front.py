@@ -5,7 +5,8 @@ maximum swing of every method.
 * the coupled planner (``params/psi_coupled.yaml``) at several swing budgets, with the
   preset's terminal settle (and, without a budget, whose governor chooses the aim, a goal
   horizon); on the simulators with the pendulum's physics, also with the pendulum planning
-  model (``planning_model: pendulum``);
+  model (``planning_model: pendulum``); and both again with the minimum-time approach
+  (``min_time_s``, :mod:`..planning.min_time`);
 * DP, ZV, ZVD, cubic and minimum jerk at several durations.
 
 A greedy plan's arrival time is when the arrival rule first holds; a fixed-duration baseline
@@ -56,9 +57,14 @@ PAIRED = ('DP', 'ZVD')
 #: settle [s], the preset's.
 UNBUDGETED_GOAL_HORIZON_M = 6.0
 COUPLED_SETTLE_S = 1.2
-#: The coupled planner's rows by planning model; the second only on the simulators whose
-#: physics is the pendulum's (PENDULUM_PHYSICS).
-COUPLED_METHODS = {'coupled': 'paper', 'coupled, pendulum model': 'pendulum'}
+#: The longest minimum-time approach [s] of the rows that have it (``min_time_s``).
+MIN_TIME_S = 6.0
+#: The coupled planner's rows: planning model and minimum-time approach [s] (0: none, the
+#: preset). The pendulum planning model's only on the simulators whose physics is the
+#: pendulum's (PENDULUM_PHYSICS).
+COUPLED_METHODS = {'coupled': ('paper', 0.0), 'coupled, pendulum model': ('pendulum', 0.0),
+                   'coupled, minimum time': ('paper', MIN_TIME_S),
+                   'coupled, pendulum model, minimum time': ('pendulum', MIN_TIME_S)}
 PENDULUM_PHYSICS = ('pendulum', 'mujoco')
 
 
@@ -112,13 +118,15 @@ def _row(case: FrontCase, method: str, setting: float, reached, arrival, max_swi
 
 
 def _greedy(case: FrontCase, method: str, value, budget: float, horizon: float,
-            settle: float, starts, sim_factory, load, planning_model: str = 'paper') -> dict:
+            settle: float, starts, sim_factory, load, planning_model: str = 'paper',
+            min_time: float = 0.0) -> dict:
     arrival_rule = ArrivalRule.for_load(load)
     reached, arrival, max_swing, residual = [], [], [], []
     for n, start in enumerate(starts):
         sim = sim_factory(n)
         planner = GreedyPlanner(value, FINE_GRID, make_planning_model(planning_model, load),
-                                max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
+                                max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle,
+                                min_time_s=min_time)
         result = rollout(planner, sim, start[None], MAX_DURATION_S, arrival_rule)
         states, _ = result.trajectory(0)
         reached.append(bool(result.reached[0]))
@@ -157,13 +165,13 @@ def front_case(case: FrontCase) -> list[dict]:
     rows = [_greedy(case, 'paper preset', ValueFunction(case.paper_psi), 0.0, 0.0, 0.0,
                     starts, sim_factory, load)]
     coupled = CoupledValue(case.coupled_psi)
-    for method, planning_model in COUPLED_METHODS.items():
+    for method, (planning_model, min_time) in COUPLED_METHODS.items():
         if planning_model != 'paper' and case.simulator not in PENDULUM_PHYSICS:
             continue
         for budget in case.budgets:
             horizon = case.unbudgeted_goal_horizon_m if budget == 0.0 else 0.0
             rows.append(_greedy(case, method, coupled, budget, horizon, case.settle_s, starts,
-                                sim_factory, load, planning_model))
+                                sim_factory, load, planning_model, min_time))
     for name in BASELINES:
         for duration in DURATIONS_S[case.start_set]:
             row = _fixed_duration(case, name, duration, starts, sim_factory, load)

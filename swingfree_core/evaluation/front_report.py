@@ -16,7 +16,9 @@ __all__ = ['front_report', 'front_cases', 'render_front']
 #: Trials per case: random start sets and the noisy simulator average over these.
 TRIALS = {'random': 20, 'noisy': 20, 'mujoco': 4}
 MARKERS = {'paper preset': ('*', 'k'), 'coupled': ('o', 'tab:red'),
-           'coupled, pendulum model': ('D', 'tab:orange'), 'DP': ('s', 'tab:blue'),
+           'coupled, pendulum model': ('D', 'tab:orange'),
+           'coupled, minimum time': ('P', 'tab:brown'),
+           'coupled, pendulum model, minimum time': ('X', 'tab:pink'), 'DP': ('s', 'tab:blue'),
            'ZV': ('^', 'tab:green'), 'ZVD': ('v', 'tab:olive'), 'cubic': ('x', 'tab:gray'),
            'minimum jerk': ('+', 'tab:purple')}
 
@@ -89,7 +91,8 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
              "and ZVD also at each of the planner's arrival times. "
              "On the simulators with the pendulum's physics the coupled planner runs twice: "
              "predicting with the paper's equations (`coupled`) and with the pendulum's "
-             '(`coupled, pendulum model`, `planning_model: pendulum`).', '']
+             '(`coupled, pendulum model`, `planning_model: pendulum`). The rows `..., minimum '
+             "time` add the 6 s minimum-time approach (`min_time_s: 6`) to the preset.", '']
     for sim in simulators:
         png = out / f'front_{sim}.png'
         _plot(png, rows, sim, start_sets)
