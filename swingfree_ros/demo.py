@@ -1,6 +1,7 @@
 """``make demo``: the whole job in simulation, as a user would run it.
 
-1. ``swingfree plan`` from (-2, -2, 1) with the shipped psi: summary and plot.
+1. ``swingfree plan`` from (-2, -2, 1) with the shipped psi (the coupled preset, with and
+   without the minimum-time approach, and the paper's): summary and plot.
 2. ``sim_vehicle`` (the MuJoCo quadrotor: rotors, attitude control, a cable that can go
    slack) and ``planner_node`` as separate processes (what ``ros2 run`` starts), the planner
    logging every flight to MCAP.
@@ -44,10 +45,14 @@ def main() -> int:
     params = REPO / 'params'
 
     print('== 1. one plan from (-2, -2, 1) to the origin, paper model: the coupled preset '
-          "(10 deg swing budget, 1.2 s settle), then the paper's ==")
+          "(10 deg swing budget, 1.2 s settle), with the minimum-time approach, then the "
+          "paper's ==")
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
           '10', '--settle', '1.2', '--start', '-2', '-2', '1',
           '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
+    _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
+          '10', '--settle', '1.2', '--min-time', '6', '--start', '-2', '-2', '1',
+          '--plot', out / 'plan_min_time.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
           '1', '--plot', out / 'plan_paper.png'])
 
