@@ -155,21 +155,19 @@ class SettleResponse:
         omega = math.sqrt(model.load.gravity / model.load.cable_length)
         scale = np.diag([1.0, 1.0, 1.0 / omega, 1.0 / omega])
         closed = [A - B @ K for K in gains]
-        action_tails, swing_tails = [], []
-        for k in range(len(gains)):
+        n = len(gains)
+        offsets = np.cumsum([0] + [n - k for k in range(n)])
+        # Filled in place: the table is the response's bulk (101 MB for 12 s), and building
+        # it from lists would hold it twice.
+        rows = np.empty((offsets[-1], 7, 10))
+        for k in range(n):
             phi = np.eye(10)
-            actions, swings = [], []
-            for j in range(k, len(gains)):
-                actions.append(-gains[j] @ phi)
+            for r, j in enumerate(range(k, n), start=offsets[k]):
+                rows[r, :3] = -gains[j] @ phi
                 phi = closed[j] @ phi
-                swings.append(scale @ phi[6:10])
-            action_tails.append(np.array(actions))
-            swing_tails.append(np.array(swings))
-        rows = np.concatenate([np.concatenate([a, w], axis=1)
-                               for a, w in zip(action_tails, swing_tails)])
-        offsets = np.cumsum([0] + [len(a) for a in action_tails])
-        return cls(gains, tuple(rows[o:o + len(a), :3] for o, a in zip(offsets, action_tails)),
-                   tuple(rows[o:o + len(a), 3:] for o, a in zip(offsets, action_tails)),
+                rows[r, 3:] = scale @ phi[6:10]
+        tails = [slice(offsets[k], offsets[k + 1]) for k in range(n)]
+        return cls(gains, tuple(rows[t, :3] for t in tails), tuple(rows[t, 3:] for t in tails),
                    rows, offsets, omega * omega)
 
     def swing_peak(self, state, k: int = 0) -> float:
