@@ -4,14 +4,15 @@ preset in the same run.
 * one 750-step-capped plan from (-2,-2,1) on the planner's own planning model (``rollout``,
   as a node plans), for the paper preset, the coupled value without a budget, and with
   budgets of 10 and 6 deg (the coupled ones with the preset's 1.2 s settle), under 10 deg
-  with the pendulum planning model, and under 10 and 6 deg with the 6 s minimum-time
+  with the pendulum planning model, and under 10 and 6 deg with the 12 s minimum-time
   approach (its plan includes the cone programs; ``action_us`` is the greedy law's along that
   plan, as a tick after a knock would choose it, ``reference_tick_us`` a tick that tracks
   the reference: the knock check and the tracking action);
 * one closed-loop action (``GreedyPlanner.action_index_one``) from states along those plans,
   the per-tick cost of the policy, and of it the budget's governor alone;
 * one plan from (-20,-20,15) with the 15 deg budget and the settle, and one that takes all
-  750 steps (15 s): from there under a 4 deg budget, which does not arrive in time.
+  750 steps (15 s): from there under a 4 deg budget, which does not arrive in time; and from
+  there under 15 and 10 deg with the 12 s minimum-time approach.
 
 Medians over repeats [ms, or us per action]; ratios to the paper preset.
 
@@ -39,9 +40,9 @@ CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0, 'paper', 0.0),
          'coupled, 10 deg, pendulum planning model': ('psi_coupled.yaml', 10.0, 0.0, 1.2,
                                                       'pendulum', 0.0),
          'coupled, 10 deg, minimum-time approach': ('psi_coupled.yaml', 10.0, 0.0, 1.2,
-                                                    'paper', 6.0),
+                                                    'paper', 12.0),
          'coupled, 6 deg, minimum-time approach': ('psi_coupled.yaml', 6.0, 0.0, 1.2,
-                                                   'paper', 6.0)}
+                                                   'paper', 12.0)}
 
 
 def planner(name: str) -> GreedyPlanner:
@@ -99,13 +100,16 @@ def main() -> None:
                     p.aim.governor.fraction_one(s)
                 row['governor_us'].append(1e6 * (time.perf_counter() - t0) / len(states))
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
-    far, full = [], []
+    far, full, far_min_time = [], [], {15.0: [], 10.0: []}
     for _ in range(max(3, args.repeats // 3)):
         far.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=15.0, settle_s=1.2),
                            (-20.0, -20.0, 15.0))[0])
         ms, states, _ = plan_ms(GreedyPlanner(coupled, max_swing_deg=4.0, settle_s=1.2),
                              (-20.0, -20.0, 15.0))
         full.append((ms, len(states) - 1))
+        for budget, times in far_min_time.items():
+            times.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=budget, settle_s=1.2,
+                                               min_time_s=12.0), (-20.0, -20.0, 15.0))[0])
     base = statistics.median(out['paper preset']['plan_ms'])
     summary = {name: {'steps': r['steps'], 'plan_ms': round(statistics.median(r['plan_ms']), 2),
                       'plan_ratio': round(statistics.median(r['plan_ms']) / base, 2),
@@ -120,6 +124,9 @@ def main() -> None:
     summary['coupled, 4 deg, from (-20,-20,15)'] = {
         'steps': full[0][1], 'plan_ms': round(statistics.median(m for m, _ in full), 1),
         'us_per_step': round(1e3 * statistics.median(m / n for m, n in full), 1)}
+    for budget, times in far_min_time.items():
+        summary[f'coupled, {budget:g} deg, minimum-time approach, from (-20,-20,15)'] = {
+            'plan_ms': round(statistics.median(times), 1)}
     print(json.dumps(summary, indent=1))
 
 

@@ -1,6 +1,7 @@
 """From (-20,-20,15): the coupled planner with a 15 deg budget and its 1.2 s settle against
-the paper preset, over noisy-simulator trials (each its own noise seed), and
-once on the paper and pendulum models. Reached share, arrival time and max swing.
+the paper preset, and with a 12 s minimum-time approach (``min_time_s: 12``, not in the
+presets), over noisy-simulator trials (each its own noise seed), and once on the paper and
+pendulum models. Reached share, arrival time and max swing.
 
     python bench/far_start_noisy.py [--trials 100]
 """
@@ -19,9 +20,10 @@ from swingfree_core.planning.psi_file import load_psi_file
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 
 
-def fly(value, budget, horizon, settle, planning_model, simulator, seed):
+def fly(value, budget, horizon, settle, planning_model, min_time, simulator, seed):
     planner = GreedyPlanner(value, model=make_planning_model(planning_model),
-                            max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle)
+                            max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle,
+                            min_time_s=min_time)
     start = np.zeros((1, 10))
     start[0, :3] = (-20.0, -20.0, 15.0)
     result = rollout(planner, make_model(simulator, seed=seed), start)
@@ -34,13 +36,15 @@ def main() -> None:
     ap.add_argument('--trials', type=int, default=100)
     args = ap.parse_args()
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
-    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0, 'paper'),
-             'coupled, 15 deg, 1.2 s settle': (coupled, 15.0, 0.0, 1.2, 'paper'),
+    cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0, 'paper', 0.0),
+             'coupled, 15 deg, 1.2 s settle': (coupled, 15.0, 0.0, 1.2, 'paper', 0.0),
              'coupled, 15 deg, 1.2 s settle, pendulum planning model':
-                 (coupled, 15.0, 0.0, 1.2, 'pendulum')}
+                 (coupled, 15.0, 0.0, 1.2, 'pendulum', 0.0),
+             'coupled, 15 deg, 1.2 s settle, 12 s minimum time':
+                 (coupled, 15.0, 0.0, 1.2, 'paper', 12.0)}
     out = {}
-    for name, (value, budget, horizon, settle, planning_model) in cases.items():
-        runs = [fly(value, budget, horizon, settle, planning_model, 'noisy', seed)
+    for name, (value, budget, horizon, settle, planning_model, min_time) in cases.items():
+        runs = [fly(value, budget, horizon, settle, planning_model, min_time, 'noisy', seed)
                 for seed in range(args.trials)]
         reached = [r for r in runs if r[0]]
         out[name] = {
@@ -50,7 +54,7 @@ def main() -> None:
             'noisy_max_swing_deg_worst': float(np.max([r[2] for r in runs])),
             **{f'{sim}_{key}': figure for sim in ('paper', 'pendulum') for key, figure in zip(
                 ('reached', 'arrival_s', 'max_swing_deg'),
-                fly(value, budget, horizon, settle, planning_model, sim, 0))}}
+                fly(value, budget, horizon, settle, planning_model, min_time, sim, 0))}}
     print(json.dumps(out, indent=1))
 
 

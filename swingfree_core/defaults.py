@@ -20,8 +20,9 @@ MAX_DURATION_S = 15.0
 #: Longest terminal settle [s] a planner accepts (``GreedyPlanner(settle_s=...)``).
 MAX_SETTLE_S = 5.0
 #: Longest minimum-time approach [s] a planner accepts (``GreedyPlanner(min_time_s=...)``):
-#: its tracking LQR's table of responses grows with the square of it (45 MB at 8 s).
-MAX_MIN_TIME_S = 8.0
+#: its tracking LQR's table of responses grows with the square of it (101 MB at 12 s), and
+#: 12 s reaches the farthest Table II start, (-20,-20,15), under budgets down to 6 deg.
+MAX_MIN_TIME_S = 12.0
 #: Arrival rule: radius [m], speed [m/s] and free-pendulum swing amplitude [deg].
 ARRIVAL_RADIUS_M = 0.05
 ARRIVAL_SPEED_M_S = 0.05

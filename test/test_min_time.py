@@ -150,6 +150,24 @@ def test_beyond_its_reach_the_greedy_approach_flies():
     np.testing.assert_array_equal(fast.states, greedy.states)
 
 
+@pytest.mark.parametrize('simulator, start, budget', [
+    (PaperModel(), (-20, -20, 15), 15.0), (PendulumModel(), (-20, -20, 15), 10.0),
+    (PaperModel(), (18, -15, -10), 8.0)], ids=['paper-15deg', 'pendulum-10deg', 'paper-8deg'])
+def test_with_a_12_s_reach_far_starts_fly_it_and_beat_dp_at_their_time(simulator, start,
+                                                                        budget):
+    """With ``min_time_s: 12`` the far starts are within reach: planned with the simulator's
+    own equations, the plan follows a reference, keeps the budget, arrives sooner than the
+    greedy plan, and DP flown as long from the same start swings more."""
+    state = make_state(start)[None]
+    fast = rollout(planner(budget, simulator.name, min_time=12.0), simulator, state)
+    greedy = rollout(planner(budget, simulator.name, min_time=0.0), simulator, state)
+    assert fast.reached[0] and fast.references[0] is not None
+    assert fast.max_swing_deg()[0] <= budget
+    assert fast.arrival_time[0] < greedy.arrival_time[0]
+    dp_states, _ = execute(dp_lqr(fast.arrival_time[0], simulator), simulator, state[0])
+    assert np.max(swing_deg(dp_states)) > budget
+
+
 def test_a_knock_hands_over_to_the_greedy_law_which_still_arrives():
     """A 40 deg/s knock one second into the reference: the rest of it would swing beyond the
     budget, so the greedy law takes over under the budget, and a settle ends the flight."""
@@ -200,7 +218,7 @@ def test_the_closed_loop_flies_its_plans_reference_and_no_tick_plans_one():
     ({'min_time_s': 6.0, 'settle_s': 0.0}, 'needs a terminal settle'),
     ({'min_time_s': -1.0, 'settle_s': 1.2}, 'min_time_s must be'),
     ({'min_time_s': float('nan'), 'settle_s': 1.2}, 'min_time_s must be'),
-    ({'min_time_s': 9.0, 'settle_s': 1.2}, 'min_time_s must be')])
+    ({'min_time_s': 12.5, 'settle_s': 1.2}, 'min_time_s must be')])
 def test_bad_settings_are_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         GreedyPlanner(COUPLED, max_swing_deg=8.0, **kwargs)

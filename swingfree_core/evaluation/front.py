@@ -58,7 +58,7 @@ PAIRED = ('DP', 'ZVD')
 UNBUDGETED_GOAL_HORIZON_M = 6.0
 COUPLED_SETTLE_S = 1.2
 #: The longest minimum-time approach [s] of the rows that have it (``min_time_s``).
-MIN_TIME_S = 6.0
+MIN_TIME_S = 12.0
 #: The coupled planner's rows: planning model and minimum-time approach [s] (0: none, the
 #: preset). The pendulum planning model's only on the simulators whose physics is the
 #: pendulum's (PENDULUM_PHYSICS).

@@ -9,7 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from .disturbance_report import fmt
-from .front import BASELINES, COUPLED_METHODS, FrontCase, front_verdict, run_front
+from .front import (
+    BASELINES,
+    COUPLED_METHODS,
+    MIN_TIME_S,
+    FrontCase,
+    front_verdict,
+    run_front,
+)
 
 __all__ = ['front_report', 'front_cases', 'render_front']
 
@@ -92,7 +99,8 @@ def render_front(rows: list[dict], start_sets, simulators, out: Path) -> dict:
              "On the simulators with the pendulum's physics the coupled planner runs twice: "
              "predicting with the paper's equations (`coupled`) and with the pendulum's "
              '(`coupled, pendulum model`, `planning_model: pendulum`). The rows `..., minimum '
-             "time` add the 6 s minimum-time approach (`min_time_s: 6`) to the preset.", '']
+             f'time` add the {MIN_TIME_S:g} s minimum-time approach '
+             f'(`min_time_s: {MIN_TIME_S:g}`) to the preset.', '']
     for sim in simulators:
         png = out / f'front_{sim}.png'
         _plot(png, rows, sim, start_sets)
