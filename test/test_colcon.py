@@ -31,7 +31,7 @@ def test_executables_land_where_ros2_run_looks(install):
     share = install / 'swingfree_ros' / 'share'
     assert (share / 'ament_index' / 'resource_index' / 'packages' / 'swingfree_ros').is_file()
     for name in ('psi_3d.yaml', 'psi_2d.yaml', 'psi_coupled.yaml', 'planner.yaml',
-                 'planner_coupled.yaml', 'mission_9.yaml',
+                 'planner_coupled.yaml', 'planner_min_time.yaml', 'mission_9.yaml',
                  'px4_bridge.yaml', 'crazyflie_bridge.yaml'):
         assert (share / 'swingfree_ros' / 'params' / name).is_file()
     assert (share / 'swingfree_ros' / 'package.xml').is_file()

@@ -315,12 +315,17 @@ def test_planning_model_pendulum_plans_a_descent_with_the_pendulums_physics(ros,
     assert abs(steps - pendulum) <= 2 and pendulum > paper + 10, (steps, pendulum, paper)
 
 
-def test_min_time_s_plans_the_minimum_time_trajectory_and_flies_it(ros, tmp_path):
-    """With ``min_time_s`` the node's plan is the core's minimum-time plan (fewer steps than
-    the preset's from the same start), and flown in closed loop it arrives."""
+def test_the_min_time_preset_plans_the_minimum_time_trajectory_and_flies_it(ros, tmp_path):
+    """With the shipped ``planner_min_time.yaml`` the node's plan is the core's minimum-time
+    plan (fewer steps than the coupled preset's from the same start), and flown in closed
+    loop it arrives."""
+    import yaml
+
+    from swingfree_core.resources import params_dir
     start, goal = (-1.5, 1.5, 0.8), (0.5, -0.5, 1.2)
-    params = {'psi_file': 'psi_coupled.yaml', 'max_swing_deg': 10.0, 'settle_s': 1.2,
-              'min_time_s': 6.0, 'replan_lead': 1.0}
+    preset = yaml.safe_load((params_dir() / 'planner_min_time.yaml').read_text())
+    params = {**preset['swingfree_planner']['ros__parameters'], 'replan_lead': 1.0}
+    assert params['min_time_s'] == 12.0
     sim = NodeProcess('sim_vehicle', '/mt', {'initial_position': HOME}, tmp_path / 'sim.log')
     node = NodeProcess('planner_node', '/mt', params, tmp_path / 'planner.log')
     probe = Probe('/mt')
@@ -335,14 +340,14 @@ def test_min_time_s_plans_the_minimum_time_trajectory_and_flies_it(ros, tmp_path
         sim.stop()
         assert node.stop() == 0, node.output()
     fast = _core_steps('psi_coupled.yaml', start, goal, max_swing_deg=10.0, settle_s=1.2,
-                       min_time_s=6.0)
+                       min_time_s=12.0)
     preset = _core_steps('psi_coupled.yaml', start, goal, max_swing_deg=10.0, settle_s=1.2)
     assert abs(steps - fast) <= 2 and fast < preset - 10, (steps, fast, preset)
 
 
 @pytest.mark.parametrize('params, message', [
     ({'max_swing_deg': -1.0}, "parameter 'max_swing_deg' = -1 is out of range"),
-    ({'min_time_s': 9.0}, "parameter 'min_time_s' = 9 is out of range"),
+    ({'min_time_s': 12.5}, "parameter 'min_time_s' = 12.5 is out of range"),
     ({'min_time_s': 6.0}, 'min_time_s needs a terminal settle'),
     ({'goal_horizon': 'far'}, "parameter 'goal_horizon'"),
     ({'settle_s': 9.0}, "parameter 'settle_s' = 9 is out of range"),
