@@ -51,7 +51,7 @@ def main() -> int:
           '10', '--settle', '1.2', '--start', '-2', '-2', '1',
           '--out', out / 'plan.csv', '--plot', out / 'plan.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_coupled.yaml', '--max-swing-deg',
-          '10', '--settle', '1.2', '--min-time', '6', '--start', '-2', '-2', '1',
+          '10', '--settle', '1.2', '--min-time', '12', '--start', '-2', '-2', '1',
           '--plot', out / 'plan_min_time.png'])
     _run([BIN / 'swingfree', 'plan', '--psi', params / 'psi_3d.yaml', '--start', '-2', '-2',
           '1', '--plot', out / 'plan_paper.png'])
