@@ -1,7 +1,7 @@
 """From (-20,-20,15): the coupled planner with a 15 deg budget and its 1.2 s settle against
-the paper preset, and with a 12 s minimum-time approach (``min_time_s: 12``, not in the
-presets), over noisy-simulator trials (each its own noise seed), and once on the paper and
-pendulum models. Reached share, arrival time and max swing.
+the paper preset, and with a 12 s minimum-time approach (``min_time_s: 12``, as in
+``params/planner_min_time.yaml``), over noisy-simulator trials (each its own noise seed),
+and once on the paper and pendulum models. Reached share, arrival time and max swing.
 
     python bench/far_start_noisy.py [--trials 100]
 """

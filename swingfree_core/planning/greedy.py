@@ -186,7 +186,7 @@ class GreedyPlanner:
         state = [-2.0, -2.0, 1.0, 1.0, 1.0, 0.0, 0.2, -0.2, 0.5, 0.5]
         GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
         if self.settle is not None:
-            self.settle_run()  # the settles' LQR tables (the minimum-time one: about 0.3 s)
+            self.settle_run()  # the settles' LQR tables (the minimum-time one: 1.3 s at 12 s)
         return time.monotonic() - started
 
     def action_index_one(self, state) -> tuple[int, int, int]:
