@@ -88,8 +88,7 @@ class SettleRun:
         if settle.min_time_s > 0.0:
             if model is None:
                 raise ValueError('the minimum-time approach needs the planning model')
-            self._min_time = (model, settle.min_time_response(model),  # type: ignore[arg-type]
-                              Linearization.of(model))
+            self._min_time = (model, settle.min_time_response(model))  # type: ignore[arg-type]
         self._min_time_due = self._min_time is not None  # the first step tries it
         self._given, self._solve = reference, solve
         #: The reference the flight started with, or None.
@@ -139,7 +138,7 @@ class SettleRun:
         if self._min_time is None or not self._min_time_due:
             return None
         self._min_time_due = False
-        model, response, lin = self._min_time
+        model, response = self._min_time
         reference = self._given
         if reference is None and self._solve:
             cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
@@ -148,9 +147,11 @@ class SettleRun:
             if key not in _PLANNED:
                 if len(_PLANNED) >= _PLANNED_MAX:
                     del _PLANNED[next(iter(_PLANNED))]
+                # The linearization (about 1 ms) only where the cone programs are solved:
+                # a closed-loop flight's policy is built in a tick and never solves.
                 _PLANNED[key] = min_time_reference(
-                    np.asarray(state, float), cap, model, lin, response.gains,
-                    ACTION_SHARE * ACTION_LIMIT_M_S2)
+                    np.asarray(state, float), cap, model, Linearization.of(model),
+                    response.gains, ACTION_SHARE * ACTION_LIMIT_M_S2)
             reference = _PLANNED[key]
         if reference is None or reference.steps > len(response.gains):
             return None
