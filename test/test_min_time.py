@@ -21,8 +21,8 @@ from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.min_time import (
     AXES,
     SLACK_STEPS,
+    AxisProgram,
     Linearization,
-    _Axis,
     _solve_all,
     axis_split,
     flown_peak,
@@ -73,14 +73,14 @@ def test_the_reference_rests_at_the_goal_within_the_limits_and_the_budget(start,
 
 @pytest.mark.parametrize('start, swing, velocity', STARTS[:3])
 def test_no_shorter_flight_is_feasible(start, swing, velocity):
-    """The bisection's claim: the reference is SLACK_STEPS longer than the least, and one
+    """The search's claim: the reference is SLACK_STEPS longer than the least, and one
     step less than the least, some axis has no flight to rest within its share of the
     budget."""
     state, ref, _, lin = reference_for(start, swing, velocity, 8.0)
     assert ref.planned_swing <= math.radians(8.0)
     split = axis_split(state, ref.planned_swing, OMEGA)
-    axes = [_Axis(lin.A[np.ix_(list(i), list(i))], lin.dA[np.ix_(list(i), list(i))],
-                  lin.B[list(i), u], state[list(i)], amp, LIMIT, OMEGA)
+    axes = [AxisProgram(lin.A[np.ix_(list(i), list(i))], lin.dA[np.ix_(list(i), list(i))],
+                        lin.B[list(i), u], state[list(i)], amp, LIMIT, OMEGA)
             for (i, u), amp in zip(AXES, (*split, None))]
     least = ref.steps - SLACK_STEPS
     assert _solve_all(axes, least) is not None

@@ -13,11 +13,12 @@ How: about hover the linearized model is three independent axes, x (``p_x, v_x, 
 theta_dot``), y (``p_y, v_y, phi, phi_dot``) and z (``p_z, v_z``). The budget ``b`` is
 shared between the horizontal axes, ``b_x^2 + b_y^2 = b^2``, so that each axis' amplitude
 ``sqrt(eta_i^2 + eta_dot_i^2 / omega^2) <= b_i`` keeps the whole amplitude within ``b``.
-For a number of steps ``n`` each axis is then a second-order cone program (Clarabel): reach
-rest at step ``n`` with every action within the limits and every amplitude within its share,
-at least effort and jerk (:data:`JERK_WEIGHT`). z is solved first: its actions scale the
-horizontal pendulums' stiffness along the way (:class:`Linearization`). Feasibility only
-grows with ``n``, so bisection on ``n`` gives the least one; the reference is the solution
+For a number of steps ``n`` each axis is then a second-order cone program (Clarabel,
+:mod:`.min_time_axis`): reach rest at step ``n`` with actions piecewise linear between knots,
+every action within the limits and every amplitude within its share, at least effort and
+jerk. z is solved first: its actions scale the horizontal pendulums' stiffness along the
+way (:class:`Linearization`). Feasibility grows with ``n`` (but for the odd step the grid of
+knots makes), so a search from a guess finds the least one; the reference is the solution
 :data:`SLACK_STEPS` later.
 
 It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
@@ -34,13 +35,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import clarabel
 import numpy as np
-import scipy.sparse as sp
 
 from ..defaults import ACTION_LIMIT_M_S2, GRAVITY_M_S2
 from ..dynamics.protocol import Dynamics
 from .arrival import swing_amplitude_sq_one
+from .min_time_axis import KNOT_STEPS, AxisProgram
 from .settle import linearize
 
 __all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
@@ -57,14 +57,10 @@ MARGIN_TRIES = 4
 #: What each axis' budget share must leave above its own swing at the start (the cone is
 #: asked of every step from the first on).
 _START_SHARE = 1.05
-#: The weight of the squared change of the action from one step to the next, against the
-#: squared action [1]. With it, and the slack below, the reference brakes smoothly at its
-#: end instead of in a last jolt: over ten plans on the pendulum model (five starts, 6 and
-#: 10 deg) the largest residual swing fell from 0.56 to 0.33 deg, and the largest change of
-#: action within a step from 2.9 to 1.9 m/s^2, for 0.1 s more (``docs/method.md``).
-JERK_WEIGHT = 100.0
+#: The least first stride of the search away from its guess [steps] (else 1/32 of the guess).
+GALLOP_STEPS = 4
 #: A reference is planned this many steps longer than the least feasible, the freedom the
-#: weight above needs.
+#: jerk weight (:data:`.min_time_axis.JERK_WEIGHT`) needs to brake smoothly.
 SLACK_STEPS = 5
 
 
@@ -114,90 +110,55 @@ def axis_split(state, swing_rad: float, omega: float) -> tuple[float, float] | N
     return float(bx), float(by)
 
 
-class _Axis:
-    """One axis' cone program for a given number of steps: ``x_{k+1} = a_k x_k + b u_k``,
-    with ``a_k = a + u_z,k da`` (the vertical action's share; zero for z itself)."""
-
-    def __init__(self, a: np.ndarray, da: np.ndarray, b: np.ndarray, x0: np.ndarray,
-                 amplitude: float | None, limit: float, omega: float) -> None:
-        self.a, self.da, self.b, self.x0 = a, da, b, x0
-        self.amplitude, self.limit, self.omega = amplitude, limit, omega
-
-    def solve(self, steps: int, vertical: np.ndarray | None = None
-              ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Actions (steps,) and states (steps + 1, n) of the least-effort feasible flight
-        under the vertical actions ``vertical`` (steps,) [m/s^2] (None: hover), or None
-        where none is feasible."""
-        n, N = len(self.x0), steps
-        nx = n * N
-        uz = np.zeros(N) if vertical is None else np.asarray(vertical, float)
-        a = self.a[None] + uz[:, None, None] * self.da[None]  # (N, n, n)
-        steps_, i = np.divmod(np.arange(nx), n)  # row n k + i: x_{k+1,i} = ...
-        k, ii, jj = np.indices((N - 1, n, n))  # a_k takes x_k (column block k - 1)
-        rows = [np.arange(nx), (n * (k + 1) + ii).ravel(), np.arange(nx),
-                nx + np.arange(n)]
-        cols = [np.arange(nx), (n * k + jj).ravel(), nx + steps_, nx - n + np.arange(n)]
-        vals = [np.ones(nx), -a[1:].ravel(), -self.b[i], np.ones(n)]
-        r0 = nx + n  # the action bounds: u <= limit, -u <= limit
-        rows += [r0 + np.arange(N), r0 + N + np.arange(N)]
-        cols += [nx + np.arange(N)] * 2
-        vals += [np.ones(N), -np.ones(N)]
-        rhs = [np.zeros(nx), np.zeros(n), np.full(2 * N, self.limit)]
-        rhs[0][:n] = a[0] @ self.x0
-        cones = [clarabel.ZeroConeT(nx + n), clarabel.NonnegativeConeT(2 * N)]
-        if self.amplitude is not None:  # (amplitude, -eta_k, -eta_dot_k / omega) in the cone
-            r1 = r0 + 2 * N + 3 * np.arange(N)
-            rows += [r1 + 1, r1 + 2]
-            cols += [n * np.arange(N) + 2, n * np.arange(N) + 3]
-            vals += [-np.ones(N), np.full(N, -1.0 / self.omega)]
-            rhs.append(np.tile([self.amplitude, 0.0, 0.0], N))
-            cones += [clarabel.SecondOrderConeT(3)] * N
-        b = np.concatenate(rhs)
-        M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(len(b), nx + N))
-        # Effort plus JERK_WEIGHT times the squared change of the action from step to step
-        # (from and back to zero at either end): upper triangle, as Clarabel takes it.
-        w = JERK_WEIGHT
-        diag = np.r_[np.zeros(nx), np.full(N, 1.0 + 2.0 * w)]
-        P = sp.diags([diag, np.r_[np.zeros(nx), np.full(N - 1, -w)]], [0, 1],
-                     shape=(nx + N, nx + N)).tocsc()
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        solution = clarabel.DefaultSolver(P, np.zeros(nx + N), M, b, cones, settings).solve()
-        if solution.status != clarabel.SolverStatus.Solved:
-            return None
-        z = np.asarray(solution.x)
-        return z[nx:], np.vstack([self.x0, z[:nx].reshape(N, n)])
-
-
-def _solve_all(axes: list[_Axis], steps: int) -> list | None:
+def _solve_all(axes: list[AxisProgram], steps: int) -> list | None:
     """Every axis' flight of ``steps`` steps, z first (its actions set the horizontal axes'
-    pendulum), or None where one is infeasible."""
+    pendulum), or None where one is infeasible. Where y's program is x's, or its mirror
+    image (start negated), x's solution is reused."""
     z = axes[2].solve(steps)
     if z is None:
         return None
-    out = []
-    for axis in axes[:2]:
-        solved = axis.solve(steps, z[0])
-        if solved is None:
-            return None
-        out.append(solved)
-    return out + [z]
+    x_axis, y_axis = axes[:2]
+    x = x_axis.solve(steps, z[0])
+    if x is None:
+        return None
+    mirror = x_axis.mirror_of(y_axis)
+    y = y_axis.solve(steps, z[0]) if mirror is None else (mirror * x[0], mirror * x[1])
+    return None if y is None else [x, y, z]
 
 
-def _least_steps(axes: list[_Axis], longest: int, lo: int, guess: int
+def _least_steps(axes: list[AxisProgram], longest: int, lo: int, guess: int
                  ) -> tuple[int, list] | None:
     """The least number of steps in (``lo``, ``longest``] at which every axis is feasible
     (``lo`` steps being known infeasible), with the axes' solutions there; None where even
-    ``longest`` is not. The search tries ``guess`` first, then bisects: the cone programs are
-    the cost, and the longest is the dearest of them."""
-    hi = min(max(guess, lo + 1), longest)
-    best = _solve_all(axes, hi)
-    if best is None:
-        lo, hi = hi, longest
-        best = None if lo == longest else _solve_all(axes, hi)
-        if best is None:
-            return None
+    ``longest`` is not feasible.
+
+    The search tries ``guess`` first, gallops away from it in strides that double until
+    the least is bracketed, then bisects: the cone programs are the cost, so few tries near
+    a good guess. (To stop at a bracket :data:`SLACK_STEPS` wide and plan the reference
+    from its infeasible end saved about a fifth of the cost, but left less slack where the
+    least was near the bracket's other end: residual swings on the pendulum model up to
+    0.55 deg instead of 0.21.)"""
+    probe = min(max(guess, lo + 1), longest)
+    stride = max(GALLOP_STEPS, probe // 32)
+    best = _solve_all(axes, probe)
+    if best is None:  # up from the guess, until feasible
+        lo = probe
+        while best is None:
+            if lo >= longest:
+                return None
+            hi = min(lo + stride, longest)
+            best, stride = _solve_all(axes, hi), 2 * stride
+            if best is None:
+                lo = hi
+    else:  # down from the guess, until infeasible
+        hi = probe
+        while hi - lo > 1:
+            probe = max(hi - stride, lo + 1)
+            solved, stride = _solve_all(axes, probe), 2 * stride
+            if solved is None:
+                lo = probe
+                break
+            hi, best = probe, solved
     while hi - lo > 1:
         mid = (lo + hi) // 2
         solved = _solve_all(axes, mid)
@@ -209,14 +170,15 @@ def _least_steps(axes: list[_Axis], longest: int, lo: int, guess: int
 
 
 def _guess_steps(state: np.ndarray, split: tuple[float, float], tau: float) -> int:
-    """A first try [steps]: 1.3 times the slower horizontal axis' rest-to-rest time at the
-    acceleration that hangs the load at its share of the budget (a rough estimate: the
-    planned flights took 0.75-0.9 of it from rest)."""
+    """A first try [steps]: 1.15 times the slower horizontal axis' rest-to-rest time at the
+    acceleration that hangs the load at its share of the budget. Over 49 plans (both
+    planning models, starts 1.5 to 20 m away, at rest or moving, budgets 4 to 15 deg) the
+    least feasible took 0.97 to 1.53 of that time, 1.16 at the median."""
     t = 0.0
     for (idx, _), share in zip(AXES[:2], split):
         accel = GRAVITY_M_S2 * math.tan(max(share, 1e-3))
         t = max(t, 2.0 * math.sqrt(abs(state[idx[0]]) / accel) + abs(state[idx[1]]) / accel)
-    return int(math.ceil(1.3 * t / tau)) + 1
+    return int(math.ceil(1.15 * t / tau)) + 1
 
 
 @dataclass(frozen=True)
@@ -242,15 +204,15 @@ class Linearization:
 
 
 def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
-          longest: int, limit: float, omega: float, tau: float, lo: int = 0
-          ) -> tuple[int, MinTimeReference] | None:
+          longest: int, limit: float, omega: float, tau: float, lo: int = 0,
+          knot_steps: int = KNOT_STEPS) -> tuple[int, MinTimeReference] | None:
     """The least feasible number of steps above ``lo`` and the reference :data:`SLACK_STEPS`
-    longer (or at the least, where that is beyond ``longest``)."""
+    longer (or at the least, where that is beyond ``longest`` or not feasible)."""
     axes = []
     for (idx, u), amplitude in zip(AXES, (*split, None)):
         sel = np.ix_(list(idx), list(idx))
-        axes.append(_Axis(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
-                          amplitude, limit, omega))
+        axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
+                                  amplitude, limit, omega, knot_steps))
     guess = _guess_steps(state, split, tau) if lo == 0 else lo + 2 * SLACK_STEPS
     found = _least_steps(axes, longest, lo, guess)
     if found is None:
@@ -281,12 +243,15 @@ def _decoupled(lin: Linearization) -> bool:
 
 
 def min_time_reference(state, swing_rad: float, model: Dynamics, lin: Linearization,
-                       gains: np.ndarray, limit: float) -> MinTimeReference | None:
+                       gains: np.ndarray, limit: float, knot_steps: int = KNOT_STEPS
+                       ) -> MinTimeReference | None:
     """The minimum-time reference from ``state`` (10,) to rest at the goal, at most
     ``len(gains)`` steps long, its swing amplitude within ``swing_rad`` [rad] and every
     action component within ``limit`` [m/s^2] on the linearized model ``lin``, and
     within ``swing_rad`` when ``model`` (the planning model) flies it tracked by ``gains``
     (the settle's LQR, whose last steps are those of a shorter settle). None where none is.
+    ``knot_steps``: the steps between the knots of the piecewise linear actions
+    (:mod:`.min_time_axis`; 1: free actions at every step).
     """
     if not _decoupled(lin):
         raise ValueError('the minimum-time approach needs a linearization whose x, y and z '
@@ -299,7 +264,8 @@ def min_time_reference(state, swing_rad: float, model: Dynamics, lin: Linearizat
         split = axis_split(x0, margin * swing_rad, omega)
         if split is None:
             return None
-        planned = _plan(lin, x0, split, len(gains), limit, omega, model.tau, max(least - 1, 0))
+        planned = _plan(lin, x0, split, len(gains), limit, omega, model.tau, max(least - 1, 0),
+                        knot_steps)
         if planned is None:
             return None
         least, reference = planned

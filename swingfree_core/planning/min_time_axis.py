@@ -1,0 +1,227 @@
+"""One axis' cone program of the minimum-time approach (:mod:`.min_time`): the least-effort
+flight of a given number of steps to rest, within the action limit and a swing amplitude.
+
+Why knots: the actions are piecewise linear between knots :data:`KNOT_STEPS` steps apart
+(first-order hold), not free at every step, and the states between knots are affine in the
+knot before and the two knot actions: the program has about ``KNOT_STEPS`` times fewer
+variables and equality rows. The arrival still falls on any step (the first block is the
+short one). The amplitude is first asked at the knots only, then also at the steps between
+where the solution broke it, until none does (:meth:`AxisProgram.solve`). The cone
+programs are most of a plan's cost; with 10-step knots a plan from (-2,-2,1) under 10 deg
+took about a third of the time it took with free actions at every step, and arrived as
+soon (``docs/benchmarks.md``). A piecewise-linear action is also what a vehicle's attitude
+loop follows best.
+
+One consequence: with free actions, a flight feasible in ``n`` steps is feasible in more
+(from rest, wait a step first); on a grid of knots laid from the end that is not exact, so
+the least number of steps the search of :mod:`.min_time` brackets is the least but for the
+odd step.
+
+States of the axis relative to the goal: ``(p, v, eta, eta_dot)`` for a horizontal axis,
+``(p, v)`` for z; metres, seconds, radians, actions in m/s^2.
+"""
+
+from __future__ import annotations
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout']
+
+#: Steps between the knots of the action [steps of the planning model].
+KNOT_STEPS = 10
+#: The weight of the squared change of the action from one step to the next, against the
+#: squared action [1]. With it, and the reference's slack steps (:mod:`.min_time`), the
+#: reference brakes smoothly at its end instead of in a last jolt: over ten plans on the
+#: pendulum model (five starts, 6 and 10 deg) the largest residual swing fell from 0.56 to
+#: 0.33 deg, and the largest change of action within a step from 2.9 to 1.9 m/s^2, for 0.1 s
+#: more (``docs/method.md``).
+JERK_WEIGHT = 100.0
+#: Rounds of asking the amplitude where the last solution broke it, before asking it at
+#: every step; and by how much [1] it may be broken (the solver's own tolerance).
+_CUT_ROUNDS = 6
+_CUT_TOLERANCE = 1e-5
+
+
+def knot_layout(steps: int, knot_steps: int = KNOT_STEPS) -> np.ndarray:
+    """The knots' step indices ``t_0 = 0 < t_1 < ... < t_K = steps``: ``knot_steps`` apart
+    from the end, the first block the remainder (1 to ``knot_steps`` steps)."""
+    blocks = -(-steps // knot_steps)
+    return np.r_[0, steps - knot_steps * np.arange(blocks - 1, -1, -1)]
+
+
+def interpolation(knots: np.ndarray) -> sp.csr_matrix:
+    """The matrix (steps, K + 1) that takes the knot actions to every step's action."""
+    steps = int(knots[-1])
+    i = np.arange(steps)
+    j = np.searchsorted(knots, i, side='right') - 1
+    s = (i - knots[j]) / (knots[j + 1] - knots[j])
+    return sp.csr_matrix((np.r_[1.0 - s, s], (np.r_[i, i], np.r_[j, j + 1])),
+                         shape=(steps, len(knots)))
+
+
+class AxisProgram:
+    """One axis: ``x_{k+1} = a_k x_k + b u_k``, with ``a_k = a + u_z,k da`` (the vertical
+    action's share; zero for z itself), from ``x0``; ``amplitude`` [rad] bounds
+    ``sqrt(eta^2 + (eta_dot / omega)^2)`` at every step (None: no bound, for z), ``limit``
+    [m/s^2] every action."""
+
+    def __init__(self, a: np.ndarray, da: np.ndarray, b: np.ndarray, x0: np.ndarray,
+                 amplitude: float | None, limit: float, omega: float,
+                 knot_steps: int = KNOT_STEPS) -> None:
+        self.a, self.da, self.b, self.x0 = a, da, b, x0
+        self.amplitude, self.limit, self.omega = amplitude, limit, omega
+        self.knot_steps = knot_steps
+
+    def mirror_of(self, other: 'AxisProgram') -> float | None:
+        """1 where ``other`` is this same program, -1 where it is its mirror image (the start
+        negated: its solution is this one's negated), else None."""
+        same = (self.amplitude == other.amplitude and self.limit == other.limit
+                and self.omega == other.omega and self.knot_steps == other.knot_steps
+                and np.array_equal(self.a, other.a) and np.array_equal(self.da, other.da)
+                and np.array_equal(self.b, other.b))
+        if same and np.array_equal(self.x0, other.x0):
+            return 1.0
+        if same and np.array_equal(self.x0, -other.x0):
+            return -1.0
+        return None
+
+    def solve(self, steps: int, vertical: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Actions (steps,) and states (steps + 1, n) of the least-effort feasible flight
+        under the vertical actions ``vertical`` (steps,) [m/s^2] (None: hover), or None
+        where none is feasible.
+
+        The amplitude is first asked only at the knots: where that is infeasible, so is
+        asking it at every step. Where the solution swings beyond it between knots, those
+        steps are asked too, and the program solved again, until no step does."""
+        uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
+        program = _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
+        if self.amplitude is None:
+            return program.solve(np.zeros(0, int))
+        asked = program.knots[1:] - 1
+        for _ in range(_CUT_ROUNDS):
+            solved = program.solve(asked)
+            if solved is None:
+                return None
+            amplitude = np.hypot(solved[1][1:, 2], solved[1][1:, 3] / self.omega)
+            beyond = amplitude > self.amplitude * (1.0 + _CUT_TOLERANCE)
+            beyond[asked] = False
+            if not beyond.any():
+                return solved
+            asked = np.union1d(asked, program.block_steps(np.flatnonzero(beyond)))
+        return program.solve(np.arange(steps))
+
+
+class _Program:
+    """The cone program of one axis for ``steps`` steps under the per-step transition
+    matrices ``a`` (steps, n, n): what every solve shares, whichever steps ask the
+    amplitude."""
+
+    def __init__(self, axis: AxisProgram, steps: int, a: np.ndarray) -> None:
+        self.axis, self.steps, self.a = axis, steps, a
+        n = self.n = len(axis.x0)
+        self.knots = knots = knot_layout(steps, axis.knot_steps)
+        blocks = len(knots) - 1
+        self.maps = _block_maps(knots, a, axis.b)
+        self.nx, self.nu = n * blocks, blocks + 1  # z: x at knots 1..K, actions at 0..K
+        # Per step k, the columns its map takes: the block's first knot state (none for
+        # the first block: x0 is known) and its two knot actions.
+        block = np.searchsorted(knots, np.arange(steps), side='right') - 1
+        self.x_cols = n * (block - 1)[:, None] + np.arange(n)
+        self.u_cols = self.nx + np.c_[block, block + 1]
+        self.known = block == 0
+        rows, cols, vals = [], [], []
+        ends = knots[1:] - 1  # the steps ending at a knot: x_{t_{j+1}} - map = 0
+        for i in range(n):
+            r, c, v = self._rows(n * np.arange(blocks) + i, self.maps[ends, i], ends)
+            rows += r + [n * np.arange(blocks) + i]
+            cols += c + [n * np.arange(blocks) + i]
+            vals += v + [np.ones(blocks)]
+        rows.append(self.nx + np.arange(n))  # the last knot's state is rest
+        cols.append(self.nx - n + np.arange(n))
+        vals.append(np.ones(n))
+        r0 = self.nx + n  # the action bounds: u <= limit, -u <= limit
+        rows += [r0 + np.arange(self.nu), r0 + self.nu + np.arange(self.nu)]
+        cols += [self.nx + np.arange(self.nu)] * 2
+        vals += [np.ones(self.nu), -np.ones(self.nu)]
+        self.base = rows, cols, vals
+        self.base_rhs = np.r_[self.maps[ends[0], :, :n] @ axis.x0, np.zeros(self.nx),
+                              np.full(2 * self.nu, axis.limit)]
+        self.cones = [clarabel.ZeroConeT(self.nx + n), clarabel.NonnegativeConeT(2 * self.nu)]
+        # Effort plus JERK_WEIGHT times the squared change of every step's action from the
+        # last (from and back to zero at either end), on the knots: upper triangle.
+        w = JERK_WEIGHT
+        fine = sp.diags([np.full(steps, 1.0 + 2.0 * w), np.full(steps - 1, -w),
+                         np.full(steps - 1, -w)], [0, 1, -1])
+        self.T = interpolation(knots)
+        self.P = sp.triu(sp.block_diag([sp.csc_matrix((self.nx, self.nx)),
+                                        self.T.T @ fine @ self.T])).tocsc()
+
+    def block_steps(self, steps: np.ndarray) -> np.ndarray:
+        """Every step of the blocks that hold ``steps``."""
+        block = np.unique(np.searchsorted(self.knots, steps, side='right') - 1)
+        return np.concatenate([np.arange(self.knots[j], self.knots[j + 1]) for j in block])
+
+    def _rows(self, rows: np.ndarray, coeff: np.ndarray, steps: np.ndarray):
+        """Rows ``rows`` minus the maps' rows ``coeff`` (len(steps), n + 2) of ``steps``:
+        triplets for the constraint matrix."""
+        n, later = self.n, ~self.known[steps]
+        return ([np.repeat(rows[later], n), np.repeat(rows, 2)],
+                [self.x_cols[steps[later]].ravel(), self.u_cols[steps].ravel()],
+                [-coeff[later, :n].ravel(), -coeff[:, n:].ravel()])
+
+    def solve(self, asked: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The solution with the amplitude asked at the steps ``asked`` (the states after
+        them), or None where infeasible."""
+        axis, n = self.axis, self.n
+        rows, cols, vals = (list(part) for part in self.base)
+        rhs, cones = [self.base_rhs], list(self.cones)
+        if len(asked):  # (amplitude, eta_k, eta_dot_k / omega) in the cone
+            r1 = len(self.base_rhs) + 3 * np.arange(len(asked))
+            first = self.known[asked]
+            cone_rhs = np.zeros((len(asked), 3))
+            cone_rhs[:, 0] = axis.amplitude
+            for comp, scale in ((2, 1.0), (3, 1.0 / axis.omega)):
+                coeff = scale * self.maps[asked, comp]
+                r, c, v = self._rows(r1 + comp - 1, coeff, asked)
+                rows, cols, vals = rows + r, cols + c, vals + v
+                cone_rhs[first, comp - 1] = coeff[first, :n] @ axis.x0
+            rhs.append(cone_rhs.ravel())
+            cones += [clarabel.SecondOrderConeT(3)] * len(asked)
+        b = np.concatenate(rhs)
+        M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(len(b), self.nx + self.nu))
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        solution = clarabel.DefaultSolver(self.P, np.zeros(self.nx + self.nu), M, b, cones,
+                                          settings).solve()
+        if solution.status != clarabel.SolverStatus.Solved:
+            return None
+        z = np.asarray(solution.x)
+        knot_states = np.vstack([axis.x0, z[:self.nx].reshape(-1, n)])
+        u = z[self.nx:]
+        block = self.u_cols[:, 0] - self.nx
+        inputs = np.c_[knot_states[block], u[block], u[block + 1]]  # (steps, n + 2)
+        states = np.vstack([axis.x0, np.einsum('kij,kj->ki', self.maps, inputs)])
+        return self.T @ u, states
+
+
+def _block_maps(knots: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Every step's state as an affine map of its block: ``maps[k]`` (n, n + 2) takes
+    ``(x at the block's first knot, its action, the next knot's action)`` to the state after
+    step ``k``, under the transitions ``a`` (steps, n, n) and the action column ``b`` (n,)."""
+    n, blocks = len(b), len(knots) - 1
+    length = np.diff(knots)
+    maps = np.zeros((int(knots[-1]), n, n + 2))
+    current = np.broadcast_to(np.eye(n, n + 2), (blocks, n, n + 2)).copy()
+    for q in range(int(length.max())):
+        live = np.flatnonzero(length > q)
+        k = knots[live] + q
+        s = q / length[live]
+        current[live] = np.einsum('bij,bjk->bik', a[k], current[live])
+        current[live, :, n] += (1.0 - s)[:, None] * b
+        current[live, :, n + 1] += s[:, None] * b
+        maps[k] = current[live]
+    return maps
