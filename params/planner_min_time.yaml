@@ -4,7 +4,7 @@
 # planner_coupled.yaml. For a vehicle that tracks its setpoints closely: on a plant whose
 # attitude loop lags (the MuJoCo quadrotor) it arrives later than planner_coupled.yaml
 # (docs/results.md). The node builds the tracking LQR's table at start-up (about 1.3 s,
-# 101 MB), and each plan solves its cone programs (0.3-1.5 s); to replan in flight,
+# 101 MB), and each plan solves its cone programs (0.06-0.4 s); to replan in flight,
 # replan_lead has to cover that.
 # Everything else as in planner.yaml, whose defaults are the paper's planner.
 #   ros2 run swingfree_ros planner_node --ros-args --params-file params/planner_min_time.yaml
