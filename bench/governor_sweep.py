@@ -4,8 +4,10 @@ and pendulum models, from (-20,-20,15) under 15 deg on both and over noisy trial
 knocked starts of ``bench/budget_robustness.py`` under 5-15 deg.
 
     python bench/governor_sweep.py [--horizons 0.6 1 2 3] [--factors 10 14 20] [--noisy 100]
+        [--first-seed 0]
 
-Arrival [s] / max swing [deg]; noisy: how many arrived and their mean arrival.
+Arrival [s] / max swing [deg]; noisy: how many arrived (of the seeds from ``--first-seed``)
+and their mean arrival.
 """
 
 import argparse
@@ -43,6 +45,7 @@ def main() -> None:
     ap.add_argument('--horizons', type=float, nargs='+', default=[0.6, 1.0, 2.0, 3.0])
     ap.add_argument('--factors', type=float, nargs='+', default=[10.0, 14.0, 20.0])
     ap.add_argument('--noisy', type=int, default=100)
+    ap.add_argument('--first-seed', type=int, default=0)
     args = ap.parse_args()
     near, far = make_state((-2.0, -2.0, 1.0)), make_state((-20.0, -20.0, 15.0))
     knocked = random_starts(40)
@@ -52,7 +55,8 @@ def main() -> None:
             for f in args.factors:
                 fixed = [(h, f, 8.0, sim, 0, near) for sim in ('paper', 'pendulum')]
                 fixed += [(h, f, 15.0, sim, 0, far) for sim in ('paper', 'pendulum')]
-                noisy = [(h, f, 15.0, 'noisy', seed, far) for seed in range(args.noisy)]
+                noisy = [(h, f, 15.0, 'noisy', seed, far)
+                         for seed in range(args.first_seed, args.first_seed + args.noisy)]
                 kn = [(h, f, b, 'paper', 0, s) for b in BUDGETS for s in knocked]
                 out = list(pool.map(fly, fixed + noisy + kn, chunksize=4))
                 arrived = [r for r in out[4:4 + args.noisy] if r[0]]
@@ -61,6 +65,7 @@ def main() -> None:
                     '(-2,-2,1) 8 deg paper / pendulum': [r[1:] for r in out[:2]],
                     '(-20,-20,15) 15 deg paper / pendulum': [r[1:] for r in out[2:4]],
                     'noisy far arrived': f'{len(arrived)}/{args.noisy}',
+                    'noisy seeds': [args.first_seed, args.first_seed + args.noisy - 1],
                     'noisy far mean arrival s': round(float(np.mean([r[1] for r in arrived])),
                                                       2) if arrived else None,
                     'knocked arrived per budget': [
