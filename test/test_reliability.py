@@ -30,17 +30,25 @@ def test_poses_stamped_in_the_future_or_past_never_freeze_or_move_the_vehicle(ro
         # them (the probe's own subscriptions to the same topics are the other match).
         assert probe.spin_until(lambda: min(bogus.get_subscription_count(),
                                             bogus_load.get_subscription_count()) >= 2, 15.0)
-        now = probe.get_clock().now().nanoseconds * 1e-9
-        for offset in (100.0, 3.0, 1e6, -100.0, -5.0):  # a second publisher, a clock step
-            for pub, z in ((bogus, 3.0), (bogus_load, 2.4)):
-                msg = PoseStamped()
-                msg.header.frame_id = 'world'
-                t = now + offset
-                msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
-                msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = 1.5, 1.5, z
-                pub.publish(msg)
-        assert probe.spin_until(lambda: (probe.last_status(heartbeat=True) or {}).get(
-            'mocap_clock', {}).get('refused', {}).get('future', 0) >= 4, 10.0)
+        def refused_future() -> int:
+            return (probe.last_status(heartbeat=True) or {}).get(
+                'mocap_clock', {}).get('refused', {}).get('future', 0)
+
+        # Best effort, into a queue the simulator's poses share: a burst can lose some of
+        # its poses on a loaded machine, so it is sent again until enough were refused.
+        deadline = time.monotonic() + 10.0
+        while refused_future() < 4 and time.monotonic() < deadline:
+            now = probe.get_clock().now().nanoseconds * 1e-9
+            for offset in (100.0, 3.0, 1e6, -100.0, -5.0):  # a second publisher, a clock step
+                for pub, z in ((bogus, 3.0), (bogus_load, 2.4)):
+                    msg = PoseStamped()
+                    msg.header.frame_id = 'world'
+                    t = now + offset
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
+                    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = 1.5, 1.5, z
+                    pub.publish(msg)
+            probe.spin_until(lambda: refused_future() >= 4, 1.0)
+        assert refused_future() >= 4
         beat = probe.last_status(heartbeat=True)
         assert beat['mocap_clock']['resyncs'] == 0
         assert 0.0 <= beat['mocap_age_s'] < 0.1  # still live, not frozen and not negative

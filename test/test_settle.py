@@ -24,6 +24,7 @@ from swingfree_core.planning.settle import (
     lqr_gains,
     settle_action,
 )
+from swingfree_core.planning.settle_run import MAX_KNOCKS
 from swingfree_core.resources import params_dir
 
 COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
@@ -213,6 +214,28 @@ def test_after_a_knock_a_new_settle_waits_until_the_swing_is_damped(budget):
         assert (run.step(state, 2) is None) == waits
         assert planner.settle_run().step(state, 0) is not None, 'a fresh flight starts'
     assert RESTART_SWING_SHARE == 0.3
+
+
+@pytest.mark.parametrize('budget', [8.0, 12.0])
+def test_after_two_knocked_settles_the_greedy_law_flies_the_rest(budget):
+    """Each knock ends a settle; after MAX_KNOCKS of them no settle starts again, however
+    damped the swing, until the flight is over: a fresh flight starts one at once."""
+    planner = coupled(budget=budget)
+    run = planner.settle_run()
+    near = make_state((0.3, -0.2, 0.1), velocity=(-0.2, 0.1, 0.0))
+    calm = make_state((0.3, 0.0, 0.0), swing=(0.0, 0.1 * math.radians(budget)))
+    assert planner.settle_start(calm) is not None, 'a settle would hand over here'
+    t = 0
+    for knock in range(MAX_KNOCKS):
+        assert run.step(near if knock == 0 else calm, t) is not None, f'settle {knock + 1}'
+        knocked = (near if knock == 0 else calm).copy()
+        knocked[9] += 1.5  # rad/s: about 22 deg more amplitude
+        assert run.step(knocked, t + 1) is None, 'the knock ends it'
+        t += 2
+    for k in range(5):  # damped well below RESTART_SWING_SHARE: still the greedy law
+        assert run.step(calm, t + k) is None
+    assert planner.settle_run().step(calm, 0) is not None
+    assert MAX_KNOCKS == 2
 
 
 def test_many_starts_give_each_start_its_own_plan():

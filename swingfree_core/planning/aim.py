@@ -33,7 +33,7 @@ __all__ = ['GoalAim', 'BRAKING_HORIZON_M', 'within_goal_horizon']
 #: With a swing budget ``b``, plans aim at most ``sqrt(BRAKING_HORIZON_M tan(b) d)`` ahead at
 #: a distance ``d`` [m] from the goal; ``bench/governor_sweep.py`` measures the choice (10, 14
 #: and 20 m: 95, 99 and 91 of 100 noisy trials from (-20,-20,15); 10 m 0.24 s slower from
-#: (-2,-2,1)). Over 4000 trials 12 m arrives in 98.78% against 97.98%, but every budgeted
+#: (-2,-2,1)). Over 4000 trials 12 m arrived in 98.78% against 97.98%, but every budgeted
 #: flight is slower with it (0.46 s from (-20,-20,15)): ``docs/method.md``.
 BRAKING_HORIZON_M = 14.0
 

@@ -21,12 +21,17 @@ from .settle import (
     settle_action,
 )
 
-__all__ = ['SettleRun', 'forget_planned']
+__all__ = ['SettleRun', 'forget_planned', 'MAX_KNOCKS']
 
 #: The references planned lately, by start, cap and planning model: plans from one start
 #: (a batch of trials, a node asked twice) solve the cone programs once.
 _PLANNED: dict[tuple, MinTimeReference | None] = {}
 _PLANNED_MAX = 256
+#: After this many settles (a minimum-time reference counts as one) ended by a knock, the
+#: greedy law flies the rest of the flight. On a plant whose attitude loop lags (the MuJoCo
+#: quadrotor) settles started again and again were each ended by the lag: one knocked flight
+#: started ten and arrived at 23.4 s; with this rule at 6.5 s (``docs/method.md``).
+MAX_KNOCKS = 2
 
 
 def forget_planned() -> None:
@@ -54,7 +59,8 @@ class SettleRun:
     (:meth:`TerminalSettle.continues`; for a reference, its own swing plus the LQR's
     predicted answer to the deviation from it) ends it: the greedy law again, and a
     new settle as soon as one hands over once the greedy law has damped the swing to
-    :data:`RESTART_SWING_SHARE` of the cap. A settle that has run to its end without meeting
+    :data:`RESTART_SWING_SHARE` of the cap, but after :data:`MAX_KNOCKS` knocked ones none:
+    the greedy law flies the rest. A settle that has run to its end without meeting
     the arrival rule (another model, noise) leaves the rest to the greedy law at the goal:
     no new settle starts until the state has left the near region. Starting one at once
     cost a whole shortest settle (1.2 s) for what was left: the finite-horizon LQR's first
@@ -81,6 +87,7 @@ class SettleRun:
         self._first = 0  # and its first step of its response
         self._ended = False  # a settle has run to its end and the state has stayed near
         self._knocked = False  # a knock ended the last settle, and none has started since
+        self._knocks = 0  # the settles and references a knock has ended in this flight
         self._active = response  # the response of the settle under way
         #: The minimum-time reference under way, or None (an LQR settle, or none).
         self.reference: MinTimeReference | None = None
@@ -108,13 +115,14 @@ class SettleRun:
                 self._began, self._ended, self.reference = None, True, None
             elif k > self._first and not self._continues(state, k):
                 self._began, self._knocked, self.reference = None, True, None
+                self._knocks += 1
             else:
                 return k
         if self._ended:
             if self.settle.within_region(state):
                 return None
             self._ended = False
-        if self._knocked and not self._damped(state):
+        if self._knocked and (self._knocks >= MAX_KNOCKS or not self._damped(state)):
             return None
         start = self._start_min_time(state)
         if start is None:
