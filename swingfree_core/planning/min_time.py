@@ -212,7 +212,7 @@ def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
     for (idx, u), amplitude in zip(AXES, (*split, None)):
         sel = np.ix_(list(idx), list(idx))
         axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
-                                  amplitude, limit, omega, knot_steps))
+                                amplitude, limit, omega, knot_steps))
     guess = _guess_steps(state, split, tau) if lo == 0 else lo + 2 * SLACK_STEPS
     found = _least_steps(axes, longest, lo, guess)
     if found is None:

@@ -8,8 +8,8 @@ variables and equality rows. The arrival still falls on any step (the first bloc
 short one). The amplitude is first asked at the knots only, then also at the steps between
 where the solution broke it, until none does (:meth:`AxisProgram.solve`). The cone
 programs are most of a plan's cost; with 10-step knots a plan from (-2,-2,1) under 10 deg
-took about a third of the time it took with free actions at every step, and arrived as
-soon (``docs/benchmarks.md``). A piecewise-linear action is also what a vehicle's attitude
+took about a third of the time it took with free actions at every step, and arrived two
+steps (0.04 s) later (``docs/benchmarks.md``). A piecewise-linear action is also what a vehicle's attitude
 loop follows best.
 
 One consequence: with free actions, a flight feasible in ``n`` steps is feasible in more
