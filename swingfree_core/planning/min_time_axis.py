@@ -9,8 +9,8 @@ short one). The amplitude is first asked at the knots only, then also at the ste
 where the solution broke it, until none does (:meth:`AxisProgram.solve`). The cone
 programs are most of a plan's cost; with 10-step knots a plan from (-2,-2,1) under 10 deg
 took about a third of the time it took with free actions at every step, and arrived two
-steps (0.04 s) later (``docs/benchmarks.md``). A piecewise-linear action is also what a vehicle's attitude
-loop follows best.
+steps (0.04 s) later (``docs/benchmarks.md``). A piecewise-linear action is also what a
+vehicle's attitude loop follows best.
 
 One consequence: with free actions, a flight feasible in ``n`` steps is feasible in more
 (from rest, wait a step first); on a grid of knots laid from the end that is not exact, so
