@@ -3,8 +3,10 @@
 Stands in for the hardware: tracks ``setpoint`` like an autopilot in offboard mode, and
 publishes ``vehicle/pose`` and ``load/pose`` (geometry_msgs/PoseStamped, sensor-data QoS) with
 optional noise, latency and dropouts. Disturbances at run time: ``disturbance/knock`` pushes
-the load, ``disturbance/wind`` sets a steady force on it (both geometry_msgs/Vector3). The
-physics is ``swingfree_core.dynamics.vehicle``, the mocap ``swingfree_core.dynamics.mocap``.
+the load, ``disturbance/wind`` sets a steady force on it (both geometry_msgs/Vector3),
+``disturbance/mocap_outage`` (std_msgs/Float64, seconds) stops the poses for that long while
+the vehicle flies on. The physics is ``swingfree_core.dynamics.vehicle``, the mocap
+``swingfree_core.dynamics.mocap``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from std_msgs.msg import Float64
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core.dynamics.mocap import MocapChannel
@@ -34,6 +37,9 @@ from .stream import FixedRateLoop
 __all__ = ['SimVehicleNode', 'main']
 
 PARAMETERS = SIM_VEHICLE_PARAMETERS
+
+
+MAX_OUTAGE = 60.0  # [s]
 
 
 class SimVehicleNode(Node):
@@ -59,6 +65,7 @@ class SimVehicleNode(Node):
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
         self.create_subscription(Vector3, 'disturbance/knock', self._on_knock, 10)
         self.create_subscription(Vector3, 'disturbance/wind', self._on_wind, 10)
+        self.create_subscription(Float64, 'disturbance/mocap_outage', self._on_outage, 10)
         self.wind = np.asarray(p['wind'], float)
         self.gust_amplitude = float(p['gust'])
         self.gust = np.zeros(3)
@@ -111,6 +118,17 @@ class SimVehicleNode(Node):
             with self.lock:
                 self.wind = wind
             self.get_logger().info(f'wind: {wind.round(3).tolist()} m/s^2 on the load')
+
+    def _on_outage(self, msg: Float64) -> None:
+        """No poses for ``msg.data`` seconds from now; the physics goes on."""
+        seconds = float(msg.data)
+        if not 0.0 <= seconds <= MAX_OUTAGE:
+            self.get_logger().warn(f'mocap outage of {seconds} s ignored: it must be within '
+                                   f'0 to {MAX_OUTAGE:g} s')
+            return
+        with self.lock:
+            self.mocap.outage(self.now(), seconds)
+        self.get_logger().info(f'mocap outage: no poses for {seconds:g} s')
 
     def _on_tick(self) -> None:
         now = self.now()

@@ -1,9 +1,8 @@
 """Closed-loop flight over real Fast DDS: sim_vehicle and planner_node as OS processes, the
-load knocked and blown through the simulated vehicle's disturbance topics, mocap frozen, a
-second publisher making the cable look slack."""
+load knocked and blown through the simulated vehicle's disturbance topics, the mocap dark for
+a while as the vehicle flies on, a second publisher making the cable look slack."""
 
 import math
-import signal
 import time
 
 import numpy as np
@@ -12,6 +11,7 @@ from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 
 HOME = (-1.0, -1.0, 1.0)
 GOAL = (1.0, 0.5, 1.2)
@@ -91,35 +91,81 @@ def test_another_cable_is_measured_and_flown_without_abort(ros, tmp_path):
     assert residual < 2.0, residual
 
 
-def test_frozen_mocap_falls_back_to_the_model_and_resumes(ros, tmp_path):
-    sim = NodeProcess('sim_vehicle', '/clf', {'initial_position': HOME}, tmp_path / 's.log')
-    planner = NodeProcess('planner_node', '/clf', {}, tmp_path / 'p.log')
-    probe = Probe('/clf', poses=False)
+@pytest.mark.parametrize('after, outage, knock', [(1.0, 1.0, 0.0), (0.4, 2.5, 0.3)])
+def test_a_mocap_outage_mid_flight_is_flown_on_the_model_and_closed_again(ros, tmp_path, after,
+                                                                          outage, knock):
+    ns = f'/clf{int(outage * 10)}'
+    sim = NodeProcess('sim_vehicle', ns, {'initial_position': HOME}, tmp_path / 's.log')
+    planner = NodeProcess('planner_node', ns, {}, tmp_path / 'p.log')
+    probe = Probe(ns)
+    dark = probe.create_publisher(Float64, 'disturbance/mocap_outage', 10)
+    knocker = probe.create_publisher(Vector3, 'disturbance/knock', 10)
     try:
-        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5 and probe.load, 20.0), \
+            planner.output()
         probe.plan(GOAL)
-        probe.spin_until(lambda: probe.events('flying'), 5.0)
-        probe.spin_for(1.0)
-        n = len(probe.setpoints)
-        sim.proc.send_signal(signal.SIGSTOP)  # the mocap freezes, mid-flight
-        try:
-            assert probe.spin_until(lambda: any('mocap stale' in s['reason']
-                                                for s in probe.statuses), 5.0)
-            # The stream goes on through the outage.
-            assert probe.spin_until(lambda: len(probe.setpoints) > n + 25, 5.0)
-        finally:
-            sim.proc.send_signal(signal.SIGCONT)
-        assert probe.spin_until(lambda: any('closed loop resumed' in s['reason']
+        assert probe.spin_until(lambda: probe.events('flying'), 5.0)
+        start = probe.events('flying')[0]['plan_start']
+        duration = probe.events('flying')[0]['plan_duration']
+        assert probe.spin_until(lambda: probe.vehicle[-1][0] > start + after, 10.0)
+        n, poses = len(probe.setpoints), len(probe.vehicle)
+        dark.publish(Float64(data=outage))  # the cameras lose the markers, mid-flight
+        if knock:  # and the load is knocked where the model cannot see it
+            knocker.publish(Vector3(x=knock, y=0.0, z=0.0))
+        assert probe.spin_until(lambda: any('mocap stale' in s['reason']
                                             for s in probe.statuses), 5.0)
+        assert probe.spin_until(lambda: any('closed loop resumed' in s['reason']
+                                            for s in probe.statuses), outage + 5.0)
+
+        def gap() -> tuple[float, float]:  # the longest gap in the poses, from and to [s]
+            stamps = np.array([t for t, _ in probe.vehicle[poses - 1:]])
+            k = int(np.argmax(np.diff(stamps))) if len(stamps) > 1 else 0
+            return float(stamps[k]), float(stamps[min(k + 1, len(stamps) - 1)])
+        assert probe.spin_until(lambda: gap()[1] - gap()[0] > outage - 0.15, 5.0), gap()
+        dark_from, dark_to = gap()
+        # The stream goes on through the outage, and the vehicle flies on.
+        assert probe.spin_until(lambda: sum(dark_from < sp[1] < dark_to
+                                            for sp in probe.setpoints[n:])
+                                > 0.8 * (dark_to - dark_from) * 50, 5.0)
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None,
                                 40.0), [(s['state'], s['reason']) for s in probe.statuses][-8:]
-        steps = [math.dist(a[2], b[2]) for a, b in zip(probe.setpoints[n:],
-                                                        probe.setpoints[n + 1:])]
-        assert max(steps) < 4.0 / 50 + 1e-9
+        arrived = probe.vehicle[-1][0]
+        assert probe.spin_until(lambda: probe.vehicle[-1][0] > arrived + 3.0, 10.0)
+        assert not probe.events('aborted'), probe.events('aborted')
+        # Never a jump: no faster than max_setpoint_speed (4 m/s) from one setpoint to the next
+        # (a tick the loaded machine skipped stamps the next one 40 ms on).
+        speeds = [math.dist(a[2], b[2]) / max(b[1] - a[1], 0.02)
+                  for a, b in zip(probe.setpoints[n:], probe.setpoints[n + 1:])]
+        assert max(speeds) < 4.0 + 1e-6, max(speeds)
+        # The swing the outage left unanswered (a 0.3 m/s knock is about 7 deg) is damped once
+        # mocap is back: 0.1-0.2 deg here, up to 0.5 with two busy loops beside the processes.
+        residual = float(np.max(measured_swing(probe, arrived + 1.0, arrived + 3.0)))
+        assert residual <= 1.0, (residual, start + duration, arrived)
     finally:
         probe.destroy_node()
         sim.stop()
-        planner.stop()
+        code = planner.stop()
+    assert code == 0 and 'Traceback' not in planner.output(), planner.output()
+    assert f'mocap outage: no poses for {outage:g} s' in sim.output()
+
+
+def test_a_bad_mocap_outage_request_is_ignored_and_the_poses_go_on(ros, tmp_path):
+    sim = NodeProcess('sim_vehicle', '/clfx', {'initial_position': HOME}, tmp_path / 's.log')
+    probe = Probe('/clfx')
+    dark = probe.create_publisher(Float64, 'disturbance/mocap_outage', 10)
+    try:
+        assert probe.spin_until(lambda: len(probe.vehicle) > 5, 20.0), sim.output()
+        for bad in (math.nan, -1.0, 1e9):
+            dark.publish(Float64(data=bad))
+        assert probe.spin_until(lambda: sim.output().count('mocap outage of') >= 3, 10.0), \
+            sim.output()
+        n = len(probe.vehicle)
+        probe.spin_for(0.5)
+        stamps = [t for t, _ in probe.vehicle[n - 1:]]
+        assert len(stamps) > 20 and max(np.diff(stamps)) < 0.1
+    finally:
+        probe.destroy_node()
+        assert sim.stop() == 0
 
 
 @pytest.mark.parametrize('offset', [(0.0, 0.0, -1.4), (0.0, 0.0, -0.1)])

@@ -1,10 +1,12 @@
-"""What a mocap system makes of true positions: noisy, late, sometimes missing.
+"""What a mocap system makes of true positions: noisy, late, sometimes missing, sometimes
+dark for a while.
 
 Stamps are the capture time [s]; positions world frame [m].
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -30,8 +32,24 @@ class MocapChannel:
         self.dropout = float(dropout)
         self.rng = np.random.default_rng(seed)
         self._queue: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
+        self.dark_from = self.dark_until = -math.inf
+
+    def outage(self, start: float, duration: float) -> None:
+        """No capture stamped in [start, start + duration) [s] is delivered, as when the
+        cameras lose the markers or the mocap host stalls; captures already made still are.
+        An outage that overlaps the last one extends it; one that does not replaces it."""
+        if not (math.isfinite(start) and math.isfinite(duration)) or duration < 0.0:
+            raise ValueError(f'outage needs a finite start and a duration >= 0, got {start}, '
+                             f'{duration}')
+        end = start + duration
+        if start <= self.dark_until and end >= self.dark_from:
+            self.dark_from, self.dark_until = min(self.dark_from, start), max(self.dark_until, end)
+        else:
+            self.dark_from, self.dark_until = start, end
 
     def capture(self, stamp: float, vehicle: np.ndarray, load: np.ndarray) -> None:
+        if self.dark_until > stamp >= self.dark_from:
+            return
         if self.dropout > 0.0 and self.rng.random() < self.dropout:
             return
         if self.noise_std > 0.0:
