@@ -23,10 +23,12 @@ from swingfree_core.planning.min_time import (
     SLACK_STEPS,
     AxisProgram,
     Linearization,
+    _guess_steps,
     _solve_all,
     axis_split,
     flown_peak,
     min_time_reference,
+    stopping_time,
 )
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
@@ -85,6 +87,38 @@ def test_no_shorter_flight_is_feasible(start, swing, velocity):
     least = ref.steps - SLACK_STEPS
     assert _solve_all(axes, least) is not None
     assert _solve_all(axes, least - 1) is None
+
+
+@pytest.mark.parametrize('p, v', [(2.0, 0.0), (-3.0, 0.0), (0.0, 1.5), (0.0, -1.5), (1.0, 2.0),
+                                  (1.0, -2.0), (-0.5, 3.0), (4.0, -0.7), (-2.0, 2.0)])
+def test_the_stopping_time_is_the_bang_bang_time_to_rest(p, v):
+    accel = 1.7
+    t = stopping_time(p, v, accel)
+    assert stopping_time(-p, -v, accel) == pytest.approx(t)  # mirror image
+    # Bang-bang: full acceleration away from where the switching curve puts the goal, then
+    # full the other way; it must come to rest exactly at zero at t, switching in [0, t].
+    side = -1.0 if p + v * abs(v) / (2 * accel) >= 0 else 1.0
+    t1 = (t - side * v / accel) / 2
+    assert -1e-9 <= t1 <= t + 1e-9
+    v1 = v + side * accel * t1
+    p1 = p + v * t1 + side * accel * t1 ** 2 / 2
+    t2 = t - t1
+    assert v1 - side * accel * t2 == pytest.approx(0.0, abs=1e-9)
+    assert p1 + v1 * t2 - side * accel * t2 ** 2 / 2 == pytest.approx(0.0, abs=1e-9)
+    if p > 0 and v == 0:
+        assert t == pytest.approx(2 * math.sqrt(p / accel))
+    if p == 0:
+        assert t == pytest.approx((1 + math.sqrt(2)) * abs(v) / accel)
+
+
+@pytest.mark.parametrize('start, swing, velocity', STARTS)
+@pytest.mark.parametrize('budget', [12.0, 5.0])
+def test_the_first_guess_of_the_search_is_near_the_least(start, swing, velocity, budget):
+    """The guess decides only the cost, not the result; a broken one would show here."""
+    state, ref, _, _ = reference_for(start, swing, velocity, budget)
+    least = ref.steps - SLACK_STEPS
+    split = axis_split(state, ref.planned_swing, OMEGA)
+    assert abs(_guess_steps(state, split, 0.02, OMEGA, LIMIT) - least) <= 0.08 * least
 
 
 def test_the_budget_is_shared_so_the_whole_amplitude_keeps_it():

@@ -32,7 +32,9 @@ States relative to the goal (:mod:`..dynamics.state`); metres, seconds, radians.
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,7 +46,7 @@ from .min_time_axis import KNOT_STEPS, AxisProgram
 from .settle import linearize
 
 __all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
-           'flown_peak', 'axis_split', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
+           'flown_peak', 'axis_split', 'stopping_time', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
 
 #: The axes of the linearized model: state indices, then the action index. The swing angle
 #: and rate are the third and fourth state of each horizontal axis.
@@ -57,8 +59,23 @@ MARGIN_TRIES = 4
 #: What each axis' budget share must leave above its own swing at the start (the cone is
 #: asked of every step from the first on).
 _START_SHARE = 1.05
-#: The least first stride of the search away from its guess [steps] (else 1/32 of the guess).
+#: The first stride of the search away from its guess: the guess over GALLOP_DIVISOR, at
+#: least GALLOP_STEPS [steps].
 GALLOP_STEPS = 4
+GALLOP_DIVISOR = 64
+#: The first try of the search (:func:`_guess_steps`), fitted by least squares to the least
+#: feasible number of steps of 193 plans (both planning models, budgets 4 to 15 deg, starts
+#: up to 35 m away, at rest or moving): the swing is taken in and given back within about
+#: 0.8 half periods of the pendulum beyond the double integrator's time.
+#: ``bench/min_time_guess.py`` fits 0.988 and 0.767 on 98 other plans, where the guess is
+#: 3 steps off at the median (the old one, 1.15 times a rest-to-rest time: 15.5) and a
+#: search takes 5.8 tries instead of 8.1.
+GUESS_TIME_FACTOR = 0.99
+GUESS_HALF_PERIODS = 0.78
+#: The guess is this many steps short of the fit [steps]: a try that is infeasible (asked at
+#: the knots only, one solve) costs about half what a feasible one (with its cut rounds)
+#: does, so a search best starts a little short.
+GUESS_SHORT_STEPS = 4
 #: A reference is planned this many steps longer than the least feasible, the freedom the
 #: jerk weight (:data:`.min_time_axis.JERK_WEIGHT`) needs to brake smoothly.
 SLACK_STEPS = 5
@@ -126,11 +143,11 @@ def _solve_all(axes: list[AxisProgram], steps: int) -> list | None:
     return None if y is None else [x, y, z]
 
 
-def _least_steps(axes: list[AxisProgram], longest: int, lo: int, guess: int
+def _least_steps(solve: Callable[[int], list | None], longest: int, lo: int, guess: int
                  ) -> tuple[int, list] | None:
-    """The least number of steps in (``lo``, ``longest``] at which every axis is feasible
-    (``lo`` steps being known infeasible), with the axes' solutions there; None where even
-    ``longest`` is not feasible.
+    """The least number of steps in (``lo``, ``longest``] at which ``solve`` (the axes'
+    :func:`_solve_all`) is feasible (``lo`` steps being known infeasible), with its solutions
+    there; None where even ``longest`` is not feasible.
 
     The search tries ``guess`` first, gallops away from it in strides that double until
     the least is bracketed, then bisects: the cone programs are the cost, so few tries near
@@ -139,29 +156,29 @@ def _least_steps(axes: list[AxisProgram], longest: int, lo: int, guess: int
     least was near the bracket's other end: residual swings on the pendulum model up to
     0.55 deg instead of 0.21.)"""
     probe = min(max(guess, lo + 1), longest)
-    stride = max(GALLOP_STEPS, probe // 32)
-    best = _solve_all(axes, probe)
+    stride = max(GALLOP_STEPS, probe // GALLOP_DIVISOR)
+    best = solve(probe)
     if best is None:  # up from the guess, until feasible
         lo = probe
         while best is None:
             if lo >= longest:
                 return None
             hi = min(lo + stride, longest)
-            best, stride = _solve_all(axes, hi), 2 * stride
+            best, stride = solve(hi), 2 * stride
             if best is None:
                 lo = hi
     else:  # down from the guess, until infeasible
         hi = probe
         while hi - lo > 1:
             probe = max(hi - stride, lo + 1)
-            solved, stride = _solve_all(axes, probe), 2 * stride
+            solved, stride = solve(probe), 2 * stride
             if solved is None:
                 lo = probe
                 break
             hi, best = probe, solved
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        solved = _solve_all(axes, mid)
+        solved = solve(mid)
         if solved is None:
             lo = mid
         else:
@@ -169,16 +186,28 @@ def _least_steps(axes: list[AxisProgram], longest: int, lo: int, guess: int
     return hi, best
 
 
-def _guess_steps(state: np.ndarray, split: tuple[float, float], tau: float) -> int:
-    """A first try [steps]: 1.15 times the slower horizontal axis' rest-to-rest time at the
-    acceleration that hangs the load at its share of the budget. Over 49 plans (both
-    planning models, starts 1.5 to 20 m away, at rest or moving, budgets 4 to 15 deg) the
-    least feasible took 0.97 to 1.53 of that time, 1.16 at the median."""
+def stopping_time(p: float, v: float, accel: float) -> float:
+    """The least time [s] a double integrator at ``p`` [m] moving at ``v`` [m/s] needs to
+    come to rest at zero with ``|a| <= accel`` [m/s^2] (bang-bang)."""
+    if p + v * abs(v) / (2.0 * accel) >= 0.0:
+        return (v + 2.0 * math.sqrt(max(accel * p + 0.5 * v * v, 0.0))) / accel
+    return (-v + 2.0 * math.sqrt(max(0.5 * v * v - accel * p, 0.0))) / accel
+
+
+def _guess_steps(state: np.ndarray, split: tuple[float, float], tau: float, omega: float,
+                 limit: float) -> int:
+    """A first try [steps]: :data:`GUESS_TIME_FACTOR` times the slower horizontal axis'
+    bang-bang time (:func:`stopping_time`) at the acceleration that hangs the load at its
+    share of the budget, plus :data:`GUESS_HALF_PERIODS` half periods of the pendulum; or
+    z's own bang-bang time at ``limit`` [m/s^2], where that is longer; less
+    :data:`GUESS_SHORT_STEPS`."""
     t = 0.0
     for (idx, _), share in zip(AXES[:2], split):
         accel = GRAVITY_M_S2 * math.tan(max(share, 1e-3))
-        t = max(t, 2.0 * math.sqrt(abs(state[idx[0]]) / accel) + abs(state[idx[1]]) / accel)
-    return int(math.ceil(1.15 * t / tau)) + 1
+        t = max(t, stopping_time(float(state[idx[0]]), float(state[idx[1]]), accel))
+    t = GUESS_TIME_FACTOR * t + GUESS_HALF_PERIODS * math.pi / omega
+    t = max(t, stopping_time(float(state[2]), float(state[5]), limit) + tau)
+    return max(int(math.ceil(t / tau)) - GUESS_SHORT_STEPS, 1)
 
 
 @dataclass(frozen=True)
@@ -213,14 +242,16 @@ def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
         sel = np.ix_(list(idx), list(idx))
         axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
                                 amplitude, limit, omega, knot_steps))
-    guess = _guess_steps(state, split, tau) if lo == 0 else lo + 2 * SLACK_STEPS
-    found = _least_steps(axes, longest, lo, guess)
+    guess = _guess_steps(state, split, tau, omega, limit) if lo == 0 else lo + 2 * SLACK_STEPS
+    # Memoized: the slack's number of steps is often one the search has already solved.
+    solve = functools.lru_cache(maxsize=None)(functools.partial(_solve_all, axes))
+    found = _least_steps(solve, longest, lo, guess)
     if found is None:
         return None
     least, solutions = found
     steps = least
     if least + SLACK_STEPS <= longest:
-        slack = _solve_all(axes, least + SLACK_STEPS)
+        slack = solve(least + SLACK_STEPS)
         if slack is not None:
             steps, solutions = least + SLACK_STEPS, slack
     actions = np.zeros((steps, 3))
@@ -292,9 +323,18 @@ def flown_peak(reference: MinTimeReference, model: Dynamics, gains: np.ndarray, 
     load = model.load
     omega2 = load.gravity / load.cable_length
     x = np.asarray(state, float)
+    # An affine model's compiled (c, B) for one state costs a fifth of its numpy step: this
+    # loop was about a sixth of a plan's cost from (-2,-2,1).
+    affine = getattr(model, 'affine_one', None) if model.is_affine else None
+    offset = len(gains) - reference.steps
     peak = 0.0
     for j in range(reference.steps):
-        a = np.clip(tracking_action(reference, gains, j, x), -limit, limit)
-        x = model.step(x, a)
+        a = reference.actions[j] - gains[offset + j] @ (x - reference.states[j])
+        np.clip(a, -limit, limit, out=a)
+        if affine is None:
+            x = model.step(x, a)
+        else:
+            c, B = affine(x)
+            x = c + B @ a
         peak = max(peak, swing_amplitude_sq_one(x[6:10], omega2))
     return math.sqrt(peak)

@@ -23,7 +23,11 @@ States of the axis relative to the goal: ``(p, v, eta, eta_dot)`` for a horizont
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+
 import clarabel
+import numba
 import numpy as np
 import scipy.sparse as sp
 
@@ -122,16 +126,12 @@ class _Program:
     def __init__(self, axis: AxisProgram, steps: int, a: np.ndarray) -> None:
         self.axis, self.steps, self.a = axis, steps, a
         n = self.n = len(axis.x0)
-        self.knots = knots = knot_layout(steps, axis.knot_steps)
-        blocks = len(knots) - 1
+        layout = _layout(steps, n, axis.knot_steps)
+        self.knots, self.T, self.P = layout.knots, layout.T, layout.P
+        self.nx, self.nu = layout.nx, layout.nu
+        self.x_cols, self.u_cols, self.known = layout.x_cols, layout.u_cols, layout.known
+        knots, blocks = self.knots, len(self.knots) - 1
         self.maps = _block_maps(knots, a, axis.b)
-        self.nx, self.nu = n * blocks, blocks + 1  # z: x at knots 1..K, actions at 0..K
-        # Per step k, the columns its map takes: the block's first knot state (none for
-        # the first block: x0 is known) and its two knot actions.
-        block = np.searchsorted(knots, np.arange(steps), side='right') - 1
-        self.x_cols = n * (block - 1)[:, None] + np.arange(n)
-        self.u_cols = self.nx + np.c_[block, block + 1]
-        self.known = block == 0
         rows, cols, vals = [], [], []
         ends = knots[1:] - 1  # the steps ending at a knot: x_{t_{j+1}} - map = 0
         for i in range(n):
@@ -146,18 +146,10 @@ class _Program:
         rows += [r0 + np.arange(self.nu), r0 + self.nu + np.arange(self.nu)]
         cols += [self.nx + np.arange(self.nu)] * 2
         vals += [np.ones(self.nu), -np.ones(self.nu)]
-        self.base = rows, cols, vals
+        self.base = [np.concatenate(rows)], [np.concatenate(cols)], [np.concatenate(vals)]
         self.base_rhs = np.r_[self.maps[ends[0], :, :n] @ axis.x0, np.zeros(self.nx),
                               np.full(2 * self.nu, axis.limit)]
         self.cones = [clarabel.ZeroConeT(self.nx + n), clarabel.NonnegativeConeT(2 * self.nu)]
-        # Effort plus JERK_WEIGHT times the squared change of every step's action from the
-        # last (from and back to zero at either end), on the knots: upper triangle.
-        w = JERK_WEIGHT
-        fine = sp.diags([np.full(steps, 1.0 + 2.0 * w), np.full(steps - 1, -w),
-                         np.full(steps - 1, -w)], [0, 1, -1])
-        self.T = interpolation(knots)
-        self.P = sp.triu(sp.block_diag([sp.csc_matrix((self.nx, self.nx)),
-                                        self.T.T @ fine @ self.T])).tocsc()
 
     def block_steps(self, steps: np.ndarray) -> np.ndarray:
         """Every step of the blocks that hold ``steps``."""
@@ -208,20 +200,70 @@ class _Program:
         return self.T @ u, states
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What a program of ``steps`` steps shares with every other of as many steps and as
+    many states, whatever its start and transitions."""
+
+    knots: np.ndarray
+    nx: int  # the unknown knot states (knots 1..K), then the nu knot actions (0..K)
+    nu: int
+    x_cols: np.ndarray  # per step, the columns of its block's first knot state
+    u_cols: np.ndarray  # per step, the columns of its block's two knot actions
+    known: np.ndarray  # per step, whether its block starts at x0 (no state columns)
+    T: sp.csr_matrix  # knot actions to every step's action
+    P: sp.csc_matrix  # the objective's upper triangle
+
+
+@functools.lru_cache(maxsize=1024)
+def _layout(steps: int, n: int, knot_steps: int) -> _Layout:
+    """The layout of a program of ``steps`` steps and ``n`` states, made once: a search
+    probes the same numbers of steps from plan to plan, and building the objective took
+    about a third of a plan's program time."""
+    knots = knot_layout(steps, knot_steps)
+    blocks = len(knots) - 1
+    nx, nu = n * blocks, blocks + 1
+    # Per step k, the columns its map takes: the block's first knot state (none for the
+    # first block: x0 is known) and its two knot actions.
+    block = np.searchsorted(knots, np.arange(steps), side='right') - 1
+    x_cols = n * (block - 1)[:, None] + np.arange(n)
+    u_cols = nx + np.c_[block, block + 1]
+    # Effort plus JERK_WEIGHT times the squared change of every step's action from the
+    # last (from and back to zero at either end), on the knots: upper triangle.
+    w = JERK_WEIGHT
+    fine = sp.diags([np.full(steps, 1.0 + 2.0 * w), np.full(steps - 1, -w),
+                     np.full(steps - 1, -w)], [0, 1, -1])
+    T = interpolation(knots)
+    P = sp.triu(sp.block_diag([sp.csc_matrix((nx, nx)), T.T @ fine @ T])).tocsc()
+    known = block == 0
+    for array in (knots, x_cols, u_cols, known, T.data, P.data):
+        array.flags.writeable = False
+    return _Layout(knots, nx, nu, x_cols, u_cols, known, T, P)
+
+
 def _block_maps(knots: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Every step's state as an affine map of its block: ``maps[k]`` (n, n + 2) takes
     ``(x at the block's first knot, its action, the next knot's action)`` to the state after
     step ``k``, under the transitions ``a`` (steps, n, n) and the action column ``b`` (n,)."""
-    n, blocks = len(b), len(knots) - 1
-    length = np.diff(knots)
-    maps = np.zeros((int(knots[-1]), n, n + 2))
-    current = np.broadcast_to(np.eye(n, n + 2), (blocks, n, n + 2)).copy()
-    for q in range(int(length.max())):
-        live = np.flatnonzero(length > q)
-        k = knots[live] + q
-        s = q / length[live]
-        current[live] = np.einsum('bij,bjk->bik', a[k], current[live])
-        current[live, :, n] += (1.0 - s)[:, None] * b
-        current[live, :, n + 1] += s[:, None] * b
-        maps[k] = current[live]
+    return _block_maps_compiled(np.ascontiguousarray(knots, np.int64),
+                                np.ascontiguousarray(a, float), np.ascontiguousarray(b, float))
+
+
+@numba.njit(cache=True)
+def _block_maps_compiled(knots, a, b):  # compiled: in numpy it was a tenth of a plan's cost
+    n = b.shape[0]
+    maps = np.zeros((knots[-1], n, n + 2))
+    current = np.zeros((n, n + 2))
+    for j in range(len(knots) - 1):
+        length = knots[j + 1] - knots[j]
+        current[:, :] = 0.0
+        for i in range(n):
+            current[i, i] = 1.0
+        for q in range(length):
+            k = knots[j] + q
+            s = q / length
+            current = a[k] @ current
+            current[:, n] += (1.0 - s) * b
+            current[:, n + 1] += s * b
+            maps[k] = current
     return maps
