@@ -2,8 +2,12 @@
 the paper preset, and with a 12 s minimum-time approach (``min_time_s: 12``, as in
 ``params/planner_min_time.yaml``), over noisy-simulator trials (each its own noise seed),
 and once on the paper and pendulum models. Reached share, arrival time and max swing.
+``--tail``: the coupled preset's noisy trials only: percentiles of their arrival times,
+how long they take to come within the settle's 1.75 m and how long from there, against the
+noise-free flight; and each trial that does not arrive in 15 s: its top speed, the farthest
+it got from the goal (after starting 32 m away) and its last state.
 
-    python bench/far_start_noisy.py [--trials 100]
+    python bench/far_start_noisy.py [--trials 100] [--tail]
 """
 
 import argparse
@@ -31,11 +35,67 @@ def fly(value, budget, horizon, settle, planning_model, min_time, simulator, see
         float(result.max_swing_deg()[0])
 
 
+def tail(value, trials: int) -> dict:
+    """The coupled preset's noisy trials: when they arrive, where the time goes, and each
+    miss."""
+    planner = GreedyPlanner(value, model=make_planning_model('paper'), max_swing_deg=15.0,
+                            settle_s=1.2)
+    start = np.zeros((1, 10))
+    start[0, :3] = (-20.0, -20.0, 15.0)
+    tau = planner.model.tau
+    omega2 = planner.model.load.gravity / planner.model.load.cable_length
+
+    def phases(result) -> tuple[float, float]:
+        distance = np.linalg.norm(result.states[:, 0, :3], axis=1)
+        near = float(np.argmax(distance < 1.75) * tau)
+        return near, float(result.arrival_time[0]) - near
+
+    arrived, missed = [], []
+    for seed in range(trials):
+        result = rollout(planner, make_model('noisy', seed=seed), start)
+        farthest = float(np.max(np.linalg.norm(result.states[:, 0, :3], axis=1)))
+        if result.reached[0]:
+            arrived.append((float(result.arrival_time[0]), *phases(result), farthest))
+            continue
+        states = result.states[:, 0]
+        distance = np.linalg.norm(states[:, :3], axis=1)
+        speed = np.linalg.norm(states[:, 3:6], axis=1)
+        last = states[-1]
+        missed.append({'seed': seed, 'top_speed_m_s': round(float(speed.max()), 2),
+                       'farthest_m': round(float(distance.max()), 1),
+                       'farthest_at_s': round(float(np.argmax(distance) * tau), 2),
+                       'last_distance_m': round(float(distance[-1]), 3),
+                       'last_speed_m_s': round(float(speed[-1]), 3),
+                       'last_amplitude_deg': round(float(np.degrees(np.sqrt(
+                           np.sum(last[6:8] ** 2) + np.sum(last[8:10] ** 2) / omega2))), 2)})
+    times = np.array(arrived)
+    nominal = rollout(planner, make_model('paper'), start)
+
+    def percentiles(column: np.ndarray) -> dict:
+        return {f'p{q}': round(float(np.percentile(column, q)), 2) for q in (50, 90, 99)}
+
+    return {'trials': trials, 'arrived': len(arrived),
+            'arrival_s': {**percentiles(times[:, 0]), 'max': round(float(times[:, 0].max()), 2)},
+            'within_1.75_m_s': percentiles(times[:, 1]),
+            'from_there_to_arrival_s': percentiles(times[:, 2]),
+            'arrived_farthest_m': percentiles(times[:, 3]),
+            'arrived_beyond_40_m': int(np.sum(times[:, 3] > 40.0)),
+            'noise_free': dict(zip(('arrival_s', 'within_1.75_m_s', 'from_there_to_arrival_s'),
+                                   (round(float(nominal.arrival_time[0]), 2),
+                                    *(round(x, 2) for x in phases(nominal))))),
+            'misses': missed}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--trials', type=int, default=100)
+    ap.add_argument('--tail', action='store_true',
+                    help="only the coupled preset's noisy trials: arrival times and misses")
     args = ap.parse_args()
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
+    if args.tail:
+        print(json.dumps(tail(coupled, args.trials), indent=1))
+        return
     cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0, 'paper', 0.0),
              'coupled, 15 deg, 1.2 s settle': (coupled, 15.0, 0.0, 1.2, 'paper', 0.0),
              'coupled, 15 deg, 1.2 s settle, pendulum planning model':

@@ -24,6 +24,7 @@ from ..dynamics.models import PaperModel, affine_next
 from ..dynamics.protocol import Dynamics
 from ..dynamics.state import STATE_DIM, swing_deg
 from ..errors import ConfigError
+from . import min_time_axis
 from .actions import ActionGrid
 from .aim import GoalAim
 from .argmax import brute_force_argmax, exact_grid_argmax
@@ -134,10 +135,8 @@ class GreedyPlanner:
         return isinstance(self.value, PsiBatch)
 
     def actions(self, states: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
-        """Greedy accelerations [m/s^2], shape (N, 3), for states (N, 10).
-
-        With a :class:`PsiBatch`, ``rows`` says which psi each state uses.
-        """
+        """Greedy accelerations [m/s^2], shape (N, 3), for states (N, 10); with a
+        :class:`PsiBatch`, ``rows`` says which psi each state uses."""
         states = np.atleast_2d(states)
         value = self.value
         aims = None
@@ -176,9 +175,8 @@ class GreedyPlanner:
     def warm_up(self) -> float:
         """Compile the per-step solvers (numba; cached on disk after the first time, about
         20 s) by choosing one budgeted action from a swinging state, on a fresh planner of the
-        same value, grid and model, and build the settles' tables: a node calls this before
-        it serves its first plan.
-        Returns the seconds it took."""
+        same value, grid and model, and build the settles' tables (and compile the minimum-time
+        approach's): a node calls this before it serves its first plan. Returns the seconds."""
         started = time.monotonic()
         value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
             else self.value
@@ -187,6 +185,8 @@ class GreedyPlanner:
         GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
         if self.settle is not None:
             self.settle_run()  # the settles' LQR tables (the minimum-time one: 1.3 s at 12 s)
+            if self.settle.min_time_s > 0.0:
+                min_time_axis.warm_up()
         return time.monotonic() - started
 
     def action_index_one(self, state) -> tuple[int, int, int]:

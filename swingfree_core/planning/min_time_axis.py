@@ -31,7 +31,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout']
+__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout', 'warm_up']
 
 #: Steps between the knots of the action [steps of the planning model].
 KNOT_STEPS = 10
@@ -239,6 +239,12 @@ def _layout(steps: int, n: int, knot_steps: int) -> _Layout:
     for array in (knots, x_cols, u_cols, known, T.data, P.data):
         array.flags.writeable = False
     return _Layout(knots, nx, nu, x_cols, u_cols, known, T, P)
+
+
+def warm_up() -> None:
+    """Compile the block maps (numba; cached on disk after the first time), so that a node's
+    first plan does not wait for the compiler."""
+    _block_maps(knot_layout(3, 2), np.tile(np.eye(2), (3, 1, 1)), np.ones(2))
 
 
 def _block_maps(knots: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
