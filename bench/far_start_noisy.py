@@ -45,20 +45,19 @@ def tail(value, trials: int) -> dict:
     tau = planner.model.tau
     omega2 = planner.model.load.gravity / planner.model.load.cable_length
 
-    def phases(result) -> tuple[float, float]:
-        distance = np.linalg.norm(result.states[:, 0, :3], axis=1)
+    def phases(result, distance: np.ndarray) -> tuple[float, float]:
         near = float(np.argmax(distance < 1.75) * tau)
         return near, float(result.arrival_time[0]) - near
 
     arrived, missed = [], []
     for seed in range(trials):
         result = rollout(planner, make_model('noisy', seed=seed), start)
-        farthest = float(np.max(np.linalg.norm(result.states[:, 0, :3], axis=1)))
-        if result.reached[0]:
-            arrived.append((float(result.arrival_time[0]), *phases(result), farthest))
-            continue
         states = result.states[:, 0]
         distance = np.linalg.norm(states[:, :3], axis=1)
+        if result.reached[0]:
+            arrived.append((float(result.arrival_time[0]), *phases(result, distance),
+                            float(distance.max())))
+            continue
         speed = np.linalg.norm(states[:, 3:6], axis=1)
         last = states[-1]
         missed.append({'seed': seed, 'top_speed_m_s': round(float(speed.max()), 2),
@@ -70,6 +69,7 @@ def tail(value, trials: int) -> dict:
                            np.sum(last[6:8] ** 2) + np.sum(last[8:10] ** 2) / omega2))), 2)})
     times = np.array(arrived)
     nominal = rollout(planner, make_model('paper'), start)
+    nominal_phases = phases(nominal, np.linalg.norm(nominal.states[:, 0, :3], axis=1))
 
     def percentiles(column: np.ndarray) -> dict:
         return {f'p{q}': round(float(np.percentile(column, q)), 2) for q in (50, 90, 99)}
@@ -82,7 +82,7 @@ def tail(value, trials: int) -> dict:
             'arrived_beyond_40_m': int(np.sum(times[:, 3] > 40.0)),
             'noise_free': dict(zip(('arrival_s', 'within_1.75_m_s', 'from_there_to_arrival_s'),
                                    (round(float(nominal.arrival_time[0]), 2),
-                                    *(round(x, 2) for x in phases(nominal))))),
+                                    *(round(x, 2) for x in nominal_phases)))),
             'misses': missed}
 
 
