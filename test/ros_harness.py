@@ -7,6 +7,7 @@ own ROS_DOMAIN_ID. Every wait has a deadline; nothing sleeps for a fixed time.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -32,6 +33,15 @@ from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
 
 BIN = Path(sys.executable).parent
+
+
+def max_setpoint_speed(setpoints) -> float:
+    """The largest speed [m/s] from one received setpoint (a :class:`Probe` row) to the
+    next, by their stamps: a tick that a loaded machine skipped stamps the next setpoint
+    40 ms on and moves it twice as far, which is no jump. Stamps closer than the stream's
+    20 ms count as 20 ms."""
+    return max((math.dist(a[2], b[2]) / max(b[1] - a[1], 0.02)
+                for a, b in zip(setpoints, setpoints[1:])), default=0.0)
 
 
 class NodeProcess:

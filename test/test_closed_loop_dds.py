@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped, Vector3
 from rclpy.qos import qos_profile_sensor_data
-from ros_harness import NodeProcess, Probe
+from ros_harness import NodeProcess, Probe, max_setpoint_speed
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -132,11 +132,8 @@ def test_a_mocap_outage_mid_flight_is_flown_on_the_model_and_closed_again(ros, t
         arrived = probe.vehicle[-1][0]
         assert probe.spin_until(lambda: probe.vehicle[-1][0] > arrived + 3.0, 10.0)
         assert not probe.events('aborted'), probe.events('aborted')
-        # Never a jump: no faster than max_setpoint_speed (4 m/s) from one setpoint to the next
-        # (a tick the loaded machine skipped stamps the next one 40 ms on).
-        speeds = [math.dist(a[2], b[2]) / max(b[1] - a[1], 0.02)
-                  for a, b in zip(probe.setpoints[n:], probe.setpoints[n + 1:])]
-        assert max(speeds) < 4.0 + 1e-6, max(speeds)
+        # Never a jump: no faster than max_setpoint_speed (4 m/s) from one setpoint to the next.
+        assert max_setpoint_speed(probe.setpoints[n:]) < 4.0 + 1e-6
         # The swing the outage left unanswered (a 0.3 m/s knock is about 7 deg) is damped once
         # mocap is back: 0.1-0.2 deg here, up to 0.5 with two busy loops beside the processes.
         residual = float(np.max(measured_swing(probe, arrived + 1.0, arrived + 3.0)))

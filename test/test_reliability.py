@@ -8,14 +8,10 @@ import time
 import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import qos_profile_sensor_data
-from ros_harness import NodeProcess, Probe
+from ros_harness import NodeProcess, Probe, max_setpoint_speed
 from rosbags.highlevel import AnyReader
 
 HOME = (-1.0, -1.0, 1.0)
-
-
-def max_step(setpoints) -> float:
-    return max((math.dist(a[2], b[2]) for a, b in zip(setpoints, setpoints[1:])), default=0.0)
 
 
 def test_poses_stamped_in_the_future_or_past_never_freeze_or_move_the_vehicle(ros, tmp_path):
@@ -56,7 +52,7 @@ def test_poses_stamped_in_the_future_or_past_never_freeze_or_move_the_vehicle(ro
         probe.plan((1.0, 1.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
         flown = probe.setpoints[first - 1:]
-        assert max_step(flown) < 0.05  # 3 m/s * 20 ms is 6 cm; a jump would be metres
+        assert max_setpoint_speed(flown) < 2.5  # a jump would be metres in 20 ms
         assert math.dist(flown[0][2], HOME) < 0.01
         assert planner.alive()
     finally:
