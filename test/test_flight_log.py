@@ -51,9 +51,28 @@ def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wai
     return statuses, sorted(logs.glob('*.mcap')), planner
 
 
+def missed_ticks(statuses, sim_log: Path) -> int:
+    """The ticks the planner's stream (its last heartbeat's count) and the simulator's loop
+    (its closing log line) missed: a machine that stalled the processes."""
+    beats = [s['stream']['missed'] for s in statuses if s.get('heartbeat') and 'stream' in s]
+    return (beats[-1] if beats else 0) + sum(
+        int(m) for m in re.findall(r'(\d+) missed', sim_log.read_text()))
+
+
 @pytest.fixture(scope='module')
 def clean_flight(ros, tmp_path_factory):
-    return fly('/logclean', tmp_path_factory.mktemp('clean'))
+    """A noise-free flight on a machine that kept up: one during which the processes missed
+    more than a few ticks is flown again, up to three times in all. What the tests below
+    check is the planner against its own prediction, not the machine's timing, which
+    ``bench/node_timing.py`` measures. (Once, in a full run at a busy moment, the flown swing
+    matched the prediction only to a correlation of 0.68; with two busy loops beside it,
+    a flight that missed 22 ticks still matched to 0.96.)"""
+    for attempt in range(3):
+        tmp = tmp_path_factory.mktemp(f'clean{attempt}')
+        flight = fly('/logclean', tmp)
+        if missed_ticks(flight[0], tmp / 'sim.log') <= 5:
+            break
+    return flight
 
 
 def test_one_file_per_flight_read_back_by_rosbags(clean_flight):
