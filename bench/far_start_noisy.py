@@ -18,19 +18,19 @@ import numpy as np
 
 from swingfree_core.dynamics.models import make_model
 from swingfree_core.dynamics.planning_models import make_planning_model
+from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
+START = make_state((-20.0, -20.0, 15.0))[None]
 
 
 def fly(value, budget, horizon, settle, planning_model, min_time, simulator, seed):
     planner = GreedyPlanner(value, model=make_planning_model(planning_model),
                             max_swing_deg=budget, goal_horizon_m=horizon, settle_s=settle,
                             min_time_s=min_time)
-    start = np.zeros((1, 10))
-    start[0, :3] = (-20.0, -20.0, 15.0)
-    result = rollout(planner, make_model(simulator, seed=seed), start)
+    result = rollout(planner, make_model(simulator, seed=seed), START)
     return bool(result.reached[0]), float(result.arrival_time[0]), \
         float(result.max_swing_deg()[0])
 
@@ -40,18 +40,16 @@ def tail(value, trials: int) -> dict:
     miss."""
     planner = GreedyPlanner(value, model=make_planning_model('paper'), max_swing_deg=15.0,
                             settle_s=1.2)
-    start = np.zeros((1, 10))
-    start[0, :3] = (-20.0, -20.0, 15.0)
-    tau = planner.model.tau
+    tau, near_m = planner.model.tau, planner.settle.radius_m
     omega2 = planner.model.load.gravity / planner.model.load.cable_length
 
     def phases(result, distance: np.ndarray) -> tuple[float, float]:
-        near = float(np.argmax(distance < 1.75) * tau)
+        near = float(np.argmax(distance < near_m) * tau)
         return near, float(result.arrival_time[0]) - near
 
     arrived, missed = [], []
     for seed in range(trials):
-        result = rollout(planner, make_model('noisy', seed=seed), start)
+        result = rollout(planner, make_model('noisy', seed=seed), START)
         states = result.states[:, 0]
         distance = np.linalg.norm(states[:, :3], axis=1)
         if result.reached[0]:
@@ -68,7 +66,7 @@ def tail(value, trials: int) -> dict:
                        'last_amplitude_deg': round(float(np.degrees(np.sqrt(
                            np.sum(last[6:8] ** 2) + np.sum(last[8:10] ** 2) / omega2))), 2)})
     times = np.array(arrived)
-    nominal = rollout(planner, make_model('paper'), start)
+    nominal = rollout(planner, make_model('paper'), START)
     nominal_phases = phases(nominal, np.linalg.norm(nominal.states[:, 0, :3], axis=1))
 
     def percentiles(column: np.ndarray) -> dict:

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2, GRAVITY_M_S2
+from ..dynamics.models import affine_next
 from ..dynamics.protocol import Dynamics
 from .arrival import swing_amplitude_sq_one
 from .min_time_axis import KNOT_STEPS, AxisProgram
@@ -323,18 +324,16 @@ def flown_peak(reference: MinTimeReference, model: Dynamics, gains: np.ndarray, 
     load = model.load
     omega2 = load.gravity / load.cable_length
     x = np.asarray(state, float)
-    # An affine model's compiled (c, B) for one state costs a fifth of its numpy step: this
-    # loop was about a sixth of a plan's cost from (-2,-2,1).
+    # An affine model's compiled step for one state (as the single-trajectory rollout takes
+    # it) costs a fifth of its numpy step: this loop was about a sixth of a plan's cost.
     affine = getattr(model, 'affine_one', None) if model.is_affine else None
-    offset = len(gains) - reference.steps
     peak = 0.0
     for j in range(reference.steps):
-        a = reference.actions[j] - gains[offset + j] @ (x - reference.states[j])
-        np.clip(a, -limit, limit, out=a)
+        a = np.clip(tracking_action(reference, gains, j, x), -limit, limit)
         if affine is None:
             x = model.step(x, a)
         else:
             c, B = affine(x)
-            x = c + B @ a
+            x = affine_next(c, B, a)
         peak = max(peak, swing_amplitude_sq_one(x[6:10], omega2))
     return math.sqrt(peak)
