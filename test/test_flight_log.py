@@ -333,10 +333,17 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
         probe.plan((1.0, 1.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
-        assert any('failed' in str(s.get('logging', '')) for s in probe.statuses)
+        failed = [s['stamp'] for s in probe.statuses if 'failed' in str(s.get('logging', ''))]
+        assert failed
         flight = [s for s in probe.setpoints if s[5] > 0]
-        periods = np.diff([s[1] for s in flight])
-        assert len(flight) > 250 and periods.max() < 0.1  # the stream never stalled
+        stamps = np.array([s[1] for s in flight])
+        # The stream went on after the failure, to the end of the plan, never slower than
+        # the 2 Hz PX4 needs to stay in offboard. (Finer gaps are the machine's: with three
+        # busy loops beside the processes, flights with and without the size limit both
+        # showed gaps of 0.06-0.28 s.)
+        arrival = probe.last_status(state='arrived')
+        assert stamps[-1] > failed[0] and flight[-1][5] >= arrival['plan_duration'] - 0.05
+        assert np.diff(stamps).max() < 0.5, np.diff(stamps).max()
     finally:
         probe.destroy_node()
         planner.send_signal(signal.SIGINT)
