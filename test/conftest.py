@@ -35,6 +35,12 @@ def pytest_configure(config):
     # One domain per test run (pid-derived, within the 0..101 range Fast DDS allows on Linux)
     # so concurrent runs on one machine never see each other's nodes.
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    # The tests kill nodes with SIGKILL. A Fast DDS peer killed that way can leave its
+    # shared-memory segments inconsistent, and a process that touches them later can crash
+    # (the test process did, once, in Node.destroy_node; ros2/launch_ros#562 and
+    # ros2/system_tests#605 turn shared memory off in ROS 2's own tests for this). So the
+    # test run's processes talk over UDP on loopback: still Fast DDS, without the segments.
+    os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
 
 
 @pytest.fixture(scope='session', autouse=True)

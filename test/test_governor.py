@@ -24,23 +24,33 @@ COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
 PAPER = load_psi_file(params_dir() / 'psi_3d.yaml')
 
 
-def predicted_peaks(value, model, state, kappa, horizon_s=GOVERNOR_HORIZON_S):
-    """Peak swing amplitude [rad] and action [m/s^2] of the linearized closed loop aimed at
-    ``(1 - kappa) p``, simulated step by step (the governor's prediction, written out)."""
+def linear_loop(value, model):
+    """``A``, ``B`` of the planning model linearized at hover and the value's feedback ``K``
+    (the continuous maximizer of ``V(A x + B a)``)."""
     A, B = linearize(model)
     W = np.zeros((10, 10))
     for i, j, w in value.weight_terms:
         W[i, j] += w
-    K = np.linalg.solve(B.T @ W @ B, B.T @ W @ A)
-    aim = np.zeros(10)
-    aim[:3] = (1.0 - kappa) * np.asarray(state[:3])
+    return A, B, np.linalg.solve(B.T @ W @ B, B.T @ W @ A)
+
+
+def predicted_peaks(loop, model, state, kappas, horizon_s=GOVERNOR_HORIZON_S):
+    """Peak swing amplitude [rad] and action [m/s^2] of the linearized closed loop ``loop``
+    (:func:`linear_loop`) aimed at ``(1 - kappa) p``, simulated step by step (the governor's
+    prediction, written out), for each of ``kappas``: two arrays."""
+    A, B, K = loop
+    kappas = np.atleast_1d(np.asarray(kappas, float))
+    aims = np.zeros((len(kappas), 10))
+    aims[:, :3] = (1.0 - kappas)[:, None] * np.asarray(state[:3])
     omega2 = model.load.gravity / model.load.cable_length
-    x, swing, action = np.asarray(state, float), 0.0, 0.0
+    x = np.tile(np.asarray(state, float), (len(kappas), 1))
+    swing, action = np.zeros(len(kappas)), np.zeros(len(kappas))
     for _ in range(int(round(horizon_s / model.tau))):
-        a = -K @ (x - aim)
-        action = max(action, float(np.abs(a).max()))
-        x = A @ x + B @ a
-        swing = max(swing, math.sqrt(x[6] ** 2 + x[7] ** 2 + (x[8] ** 2 + x[9] ** 2) / omega2))
+        a = -(x - aims) @ K.T
+        action = np.maximum(action, np.abs(a).max(axis=1))
+        x = x @ A.T + a @ B.T
+        swing = np.maximum(swing, np.sqrt(x[:, 6] ** 2 + x[:, 7] ** 2
+                                          + (x[:, 8] ** 2 + x[:, 9] ** 2) / omega2))
     return swing, action
 
 
@@ -64,24 +74,24 @@ def test_the_aim_is_the_furthest_within_the_budget_and_the_limits(value, budget,
     along whole plans (one from a knocked start), which meet all three cases."""
     model = PaperModel()
     governor = ReferenceGovernor(value.weight_terms, model, budget)
+    loop = linear_loop(value, model)
     level = GOVERNED_FRACTION * math.radians(budget)
     seen = {'furthest': 0, 'nearest end': 0, 'fallback': 0}
     for state in plan_states(value, budget, start, swing):
         kappa = governor.fraction_one(state)
-        swing_peak, action = predicted_peaks(value, model, state, kappa)
-        if swing_peak <= level * (1 + 1e-6):
-            further = predicted_peaks(value, model, state, kappa + 1e-4)
-            if action <= 3.0 + 1e-6:
-                assert kappa == 1.0 or further[0] > level or further[1] > 3.0
+        peaks, actions = predicted_peaks(loop, model, state, [kappa, kappa + 1e-4,
+                                                               kappa - 1e-4])
+        if peaks[0] <= level * (1 + 1e-6):
+            if actions[0] <= 3.0 + 1e-6:
+                assert kappa == 1.0 or peaks[1] > level or actions[1] > 3.0
                 seen['furthest'] += 1
             else:
-                closer = predicted_peaks(value, model, state, kappa - 1e-4)[0]
-                assert kappa in (0.0, 1.0) or further[0] > level or closer > level
+                assert kappa in (0.0, 1.0) or peaks[1] > level or peaks[2] > level
                 seen['nearest end'] += 1
         else:
             kappas = np.linspace(0.0, 1.0, FALLBACK_POINTS)
-            peaks = [predicted_peaks(value, model, state, k)[0] for k in kappas]
-            assert kappa == kappas[int(np.argmin(peaks))]
+            assert kappa == kappas[int(np.argmin(predicted_peaks(loop, model, state,
+                                                                 kappas)[0]))]
             seen['fallback'] += 1
     assert min(seen.values()) >= 1 and seen['furthest'] >= 3, seen
 
