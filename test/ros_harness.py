@@ -33,6 +33,12 @@ from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
 
 BIN = Path(sys.executable).parent
+#: The longest gap between setpoints [s] that is not a stalled stream: both autopilots go on
+#: through it (PX4 needs more than 2 Hz to stay in offboard; a Crazyflie's commander
+#: watchdog levels the vehicle after 0.5 s without a setpoint). Shorter gaps are the
+#: machine's as much as the node's: on a loaded machine ticks are skipped (with three busy
+#: loops beside the processes, 0.06-0.28 s), which ``bench/node_timing.py`` measures.
+STREAM_STALL_S = 0.5
 
 
 def max_setpoint_speed(setpoints) -> float:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from ros_harness import BIN, NodeProcess, Probe
+from ros_harness import BIN, STREAM_STALL_S, NodeProcess, Probe
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -337,13 +337,12 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
         assert failed
         flight = [s for s in probe.setpoints if s[5] > 0]
         stamps = np.array([s[1] for s in flight])
-        # The stream went on after the failure, to the end of the plan, never slower than
-        # the 2 Hz PX4 needs to stay in offboard. (Finer gaps are the machine's: with three
-        # busy loops beside the processes, flights with and without the size limit both
-        # showed gaps of 0.06-0.28 s.)
+        # The stream went on after the failure, to the end of the plan, and never stalled
+        # (flights with and without the size limit show the same shorter gaps on a loaded
+        # machine).
         arrival = probe.last_status(state='arrived')
         assert stamps[-1] > failed[0] and flight[-1][5] >= arrival['plan_duration'] - 0.05
-        assert np.diff(stamps).max() < 0.5, np.diff(stamps).max()
+        assert np.diff(stamps).max() < STREAM_STALL_S, np.diff(stamps).max()
     finally:
         probe.destroy_node()
         planner.send_signal(signal.SIGINT)

@@ -16,7 +16,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.srv import GetPlan
 from rclpy.qos import qos_profile_sensor_data
-from ros_harness import NodeProcess, Probe
+from ros_harness import STREAM_STALL_S, NodeProcess, Probe
 
 FUZZ_S = float(os.environ.get('SWINGFREE_FUZZ_SECONDS', '12'))
 SPEED = 2.5                  # max_setpoint_speed for this run [m/s]
@@ -136,9 +136,9 @@ def test_random_requests_and_poses_never_stop_freeze_or_jump_the_stream(ros, tmp
     steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     worst = float(np.max(steps / ticks_apart))
     assert worst <= STEP + 1e-9, f'a setpoint stepped {worst:.4f} m in one tick; {context}'
-    # The stream never paused: no gap between setpoint stamps beyond 0.2 s (10 ticks), and
-    # the node's own count of missed deadlines stays small against its tick count.
+    # The stream never stalled, and the node's own count of missed deadlines stays small
+    # against its tick count.
     gaps = np.diff(stamps_sp)
-    assert gaps.max() < 0.2, f'the stream paused {gaps.max():.3f} s; {context}'
+    assert gaps.max() < STREAM_STALL_S, f'the stream paused {gaps.max():.3f} s; {context}'
     assert beat['stream']['missed'] <= 0.02 * beat['stream']['ticks'] + 5, (beat, context)
     assert beat['stream']['steps_limited'] == 0, (beat, context)  # no path got that fast

@@ -7,7 +7,7 @@ import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import qos_profile_sensor_data
-from ros_harness import NodeProcess, Probe
+from ros_harness import STREAM_STALL_S, NodeProcess, Probe
 
 HOME = (-1.0, -1.0, 1.0)
 
@@ -59,7 +59,7 @@ def test_a_planned_flight_arrives_on_time_at_50_hz(system):
     assert np.median(periods) == pytest.approx(0.02, abs=5e-4)
     # The spread of the periods is the machine's as much as the node's (docs/benchmarks.md
     # measures it beside a plain sleeping loop): here only that the stream keeps its rate.
-    assert np.mean(np.abs(periods - 0.02) < 0.005) > 0.9 and periods.max() < 0.1
+    assert np.mean(np.abs(periods - 0.02) < 0.005) > 0.9 and periods.max() < STREAM_STALL_S
     # The simulated vehicle really got there.
     assert probe.spin_until(lambda: math.dist(probe.vehicle[-1][1], goal) < 0.05, 5.0)
 
