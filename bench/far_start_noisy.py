@@ -7,7 +7,7 @@ how long they take to come within the settle's 1.75 m and how long from there, a
 noise-free flight; and each trial that does not arrive in 15 s: its top speed, the farthest
 it got from the goal (after starting 32 m away) and its last state.
 
-    python bench/far_start_noisy.py [--trials 100] [--tail]
+    python bench/far_start_noisy.py [--trials 100] [--case min-time] [--tail]
 """
 
 import argparse
@@ -24,6 +24,10 @@ from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 START = make_state((-20.0, -20.0, 15.0))[None]
+#: ``--case`` names of the cases.
+CASE_NAMES = {'paper': 'paper preset', 'coupled': 'coupled, 15 deg, 1.2 s settle',
+              'coupled-pendulum': 'coupled, 15 deg, 1.2 s settle, pendulum planning model',
+              'min-time': 'coupled, 15 deg, 1.2 s settle, 12 s minimum time'}
 
 
 def fly(value, budget, horizon, settle, planning_model, min_time, simulator, seed):
@@ -89,6 +93,8 @@ def main() -> None:
     ap.add_argument('--trials', type=int, default=100)
     ap.add_argument('--tail', action='store_true',
                     help="only the coupled preset's noisy trials: arrival times and misses")
+    ap.add_argument('--case', choices=sorted(CASE_NAMES), action='append',
+                    help='only these cases (repeatable; default: all four)')
     args = ap.parse_args()
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
     if args.tail:
@@ -100,6 +106,8 @@ def main() -> None:
                  (coupled, 15.0, 0.0, 1.2, 'pendulum', 0.0),
              'coupled, 15 deg, 1.2 s settle, 12 s minimum time':
                  (coupled, 15.0, 0.0, 1.2, 'paper', 12.0)}
+    if args.case:
+        cases = {CASE_NAMES[c]: cases[CASE_NAMES[c]] for c in args.case}
     out = {}
     for name, (value, budget, horizon, settle, planning_model, min_time) in cases.items():
         runs = [fly(value, budget, horizon, settle, planning_model, min_time, 'noisy', seed)
