@@ -64,6 +64,24 @@ def test_nominal_closed_loop_keeps_the_open_loop_timing_and_swing():
     assert closed.residual_swing_deg < 0.1
 
 
+def test_through_missed_ticks_the_closed_loop_still_arrives_and_damps_the_swing():
+    """A share of the node's ticks never come (a loaded ground station) and the vehicle
+    flies the last setpoint through each gap: with three in ten missed, from two starts with
+    a knock, the closed loop still arrives and damps the swing (``bench/missed_ticks.py``
+    measures more shares); with every tick after the first missed, nothing moves it on."""
+    for seed, (start, goal) in enumerate(((START, GOAL), ((1.5, -1.0, 1.6), (-0.5, 1.0, 0.9)))):
+        nominal = fly_waypoints(PLANNER, start, [goal], 'closed_loop',
+                                Disturbances(knock_at=2.0))[0]
+        (missed,) = fly_waypoints(PLANNER, start, [goal], 'closed_loop', Disturbances(
+            missed_ticks=0.3, seed=seed, knock_at=2.0))
+        assert missed.arrival_time_s is not None and missed.final_distance_m < 0.03
+        assert missed.residual_swing_deg <= 0.35
+        assert missed.max_swing_deg <= 1.25 * nominal.max_swing_deg
+    (stuck,) = fly_waypoints(PLANNER, (-0.5, 0.0, 1.0), [GOAL], 'closed_loop',
+                             Disturbances(missed_ticks=1.0), max_duration=4.0, hold_s=1.0)
+    assert stuck.arrival_time_s is None and stuck.final_distance_m > 0.2
+
+
 def test_other_starts_and_a_second_waypoint_settle_too():
     segments = fly_waypoints(PLANNER, (1.5, -1.0, 1.6), [(-0.5, 1.0, 0.9), (1.0, 1.0, 1.2)],
                              'closed_loop', Disturbances(knock_at=2.0, knock_deg_s=(-25, 30),

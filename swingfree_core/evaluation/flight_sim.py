@@ -62,6 +62,8 @@ class Disturbances:
     noise_std: float = 0.0               # mocap [m]
     dropout: float = 0.0
     mocap_rate_hz: float = 100.0
+    missed_ticks: float = 0.0            # share of the node's ticks that never come (a loaded
+                                         # ground station): the vehicle keeps the last setpoint
     seed: int = 0
     plant: str = 'point'                 # or 'mujoco': rotors, attitude control, slack cable
 
@@ -106,6 +108,7 @@ class _Flight:
                                     kalman or KalmanSettings(position_std=noise))
         self.window = MocapStateEstimator(window=0.05)
         self.rng = np.random.default_rng(dist.seed + 1)
+        self._tick_rng = np.random.default_rng(dist.seed + 2)
         self.t = 0.0
         self.next_capture = 0.0
         self.reference = (np.asarray(start, float), np.zeros(3))
@@ -122,6 +125,10 @@ class _Flight:
         if not self.kf.ready:
             return np.zeros(4)
         return self.kf.swing_at(now)
+
+    def tick_missed(self) -> bool:
+        """Whether the node's tick now never comes (:attr:`Disturbances.missed_ticks`)."""
+        return self.dist.missed_ticks > 0.0 and self._tick_rng.random() < self.dist.missed_ticks
 
     def measured(self, now: float) -> np.ndarray:
         return self.kf.state_at(now) if self.kf.ready else np.zeros(10)
@@ -230,6 +237,12 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
                 end = min(max(end, f.t + hold_s), cap)
             now = f.t
             k = int(round((now - t_start) / f.tau))
+            if times and f.tick_missed():  # no setpoint this tick: the vehicle flies the last
+                f.advance(t_start)
+                f.deliver()
+                times.append(f.t)
+                states.append(f.vehicle.state.copy())
+                continue
             if method == 'open_loop':
                 sp = plan.sample(now - t_start)
                 command = (sp.position, sp.velocity, sp.acceleration)
