@@ -219,7 +219,8 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
         policy = ClosedLoopPolicy(planner, goal, ref_p, ref_v, arrival, t0=t_start,
                                   feedback_gain=feedback_gain, reference=plan.reference)
         gains = dp_lqr(plan.duration, paper).gains if method == 'dp' else []  # type: ignore
-        times, states = [], []
+        times: list[float] = []
+        states: list[np.ndarray] = []
         # Until ``hold_s`` after the later of the plan's end and the true arrival (within
         # the radius and slow), at most ``max_duration`` beyond the plan's end.
         end = t_start + plan.duration + hold_s
