@@ -263,16 +263,18 @@ class PlannerNode(Node):
 
     def _on_heartbeat(self) -> None:
         self.recorder.poll()
+        if (late := self.stream.rate_warning()) is not None:
+            self.get_logger().warn(f'setpoint stream: {late}', throttle_duration_sec=10.0)
         with self.lock:
             now = self.now()
+            age = self.estimator.age(now)
             status = self.supervisor.status(now, heartbeat=True, details={
-                'mocap_age_s': _finite(self.estimator.age(now)),
+                'mocap_age_s': round(age, 4) if math.isfinite(age) else None,
                 'logging': self.recorder.error or ('on' if self.recorder.enabled else 'off'),
                 'log_stats': self.recorder.stats(), 'poses_received': self.poses_received,
                 'mocap_wakes': self.intake.wakes, 'mocap_clock': self.estimator.clock.stats(),
-                'poses_refused_frame': self.rejected_frames, 'poses_refused_bounds':
-                self.rejected_bounds,
-                'swing_filter': self.feedback.stats(),
+                'poses_refused_frame': self.rejected_frames, 'swing_filter': self.feedback.stats(),
+                'poses_refused_bounds': self.rejected_bounds,
                 'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed,
                            'steps_limited': self.step_limit.limited}})
         self._publish_status(status)
@@ -386,10 +388,6 @@ class PlannerNode(Node):
         self.stream.stop()
         self.recorder.close()
         super().destroy_node()
-
-
-def _finite(x: float):
-    return round(x, 4) if math.isfinite(x) else None
 
 
 def main(args: list[str] | None = None) -> int:

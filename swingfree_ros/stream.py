@@ -12,7 +12,11 @@ import sys
 import threading
 import time
 
-__all__ = ['FixedRateLoop']
+__all__ = ['FixedRateLoop', 'WARN_MISSED_SHARE']
+
+#: :meth:`FixedRateLoop.rate_warning` speaks when more than this share of the ticks due
+#: since its last call were missed.
+WARN_MISSED_SHARE = 0.1
 
 
 class FixedRateLoop:
@@ -23,6 +27,7 @@ class FixedRateLoop:
         self.tick = tick
         self.missed = 0
         self.ticks = 0
+        self._seen = (0, 0)  # ticks and missed at the last rate_warning()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
@@ -31,6 +36,17 @@ class FixedRateLoop:
         # thread runs pure Python (the default is 5 ms).
         sys.setswitchinterval(5e-4)
         self._thread.start()
+
+    def rate_warning(self) -> str | None:
+        """A one-line warning when more than :data:`WARN_MISSED_SHARE` of the ticks due since
+        the last call were missed (the process was not scheduled in time), else None."""
+        ticks, missed = self.ticks - self._seen[0], self.missed - self._seen[1]
+        self._seen = (self.ticks, self.missed)
+        due = ticks + missed
+        if due == 0 or missed <= WARN_MISSED_SHARE * due:
+            return None
+        return (f'the {1.0 / self.period:g} Hz loop missed {missed} of its last {due} ticks: '
+                'the machine is too busy for it (give this node a core of its own)')
 
     def stop(self) -> None:
         self._stop.set()

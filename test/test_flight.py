@@ -197,6 +197,18 @@ def test_delayed_ticks_never_stretch_the_flight():
     assert stream.missed > 0  # the long delays really skipped ticks
 
 
+def test_the_loop_warns_when_more_than_a_tenth_of_its_ticks_were_missed():
+    stream = FixedRateLoop(0.02, lambda: None)
+    assert stream.rate_warning() is None  # nothing due yet
+    stream.ticks, stream.missed = 45, 5  # a tenth: the machine's ordinary jitter
+    assert stream.rate_warning() is None
+    stream.ticks, stream.missed = 85, 16  # 40 run, 11 missed since the last call
+    assert stream.rate_warning() == ('the 50 Hz loop missed 11 of its last 51 ticks: the '
+                                     'machine is too busy for it (give this node a core of '
+                                     'its own)')
+    assert stream.rate_warning() is None  # nothing new since
+
+
 def test_estimator_recovers_velocity_swing_and_rates():
     est = MocapStateEstimator(window=0.05)
     v = np.array([0.5, -0.2, 0.1])

@@ -132,3 +132,26 @@ def test_both_nodes_exit_cleanly_mid_flight_and_the_log_is_readable(ros, tmp_pat
         topics = {c.topic for c in reader.connections}
         count = sum(1 for _ in reader.messages())
     assert {'/sig/setpoint', '/sig/vehicle/pose', '/sig/planned_path'} <= topics and count > 100
+
+
+def test_a_stalled_planner_says_its_loop_missed_ticks_and_streams_on(ros, tmp_path):
+    """The planner process stopped for 0.4 s (a machine too busy to schedule it): once it
+    runs again its log says the setpoint loop missed ticks, and the stream goes on."""
+    sim = NodeProcess('sim_vehicle', '/stall', {'initial_position': HOME}, tmp_path / 's.log')
+    planner = NodeProcess('planner_node', '/stall', {}, tmp_path / 'p.log')
+    probe = Probe('/stall')
+    try:
+        assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
+        planner.proc.send_signal(signal.SIGSTOP)
+        probe.spin_for(0.4)
+        planner.proc.send_signal(signal.SIGCONT)
+        n = len(probe.setpoints)
+        assert probe.spin_until(lambda: 'setpoint stream: the 50 Hz loop missed' in
+                                planner.output(), 5.0), planner.output()
+        assert probe.spin_until(lambda: len(probe.setpoints) > n + 25, 5.0)
+        beat = probe.last_status(heartbeat=True)
+        assert beat['stream']['missed'] >= 15  # 0.4 s stopped: 20 ticks due
+    finally:
+        probe.destroy_node()
+        assert planner.stop() == 0 and sim.stop() == 0
+    assert 'Traceback' not in planner.output()
