@@ -139,6 +139,8 @@ class SetpointBridge(Node):
             self._publish_status()
 
     def _publish_status(self) -> None:
+        if (late := self.watchdog.rate_warning()) is not None:
+            self.get_logger().warn(f'watchdog: {late}', throttle_duration_sec=10.0)
         with self.lock:
             relay = self.relay
             status = {'state': relay.state, 'received': relay.received, 'sent': self.sent,

@@ -13,6 +13,7 @@ import importlib.util
 import json
 import math
 import os
+import signal
 import subprocess
 import threading
 import time
@@ -305,6 +306,25 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
     log = bridge.output()
     assert 'exceeds the Crazyflie full-state range' in log, log
     assert 'Traceback' not in log, log
+
+
+def test_a_stalled_bridge_says_its_watchdog_missed_ticks(ros, message_env, tmp_path):
+    """The bridge's process stopped for 0.4 s (a machine too busy to schedule it): once it
+    runs again, its log says the watchdog missed ticks, and it keeps running."""
+    bridge = NodeProcess('px4_bridge', '/stallb', {}, log_path=tmp_path / 'bridge.log',
+                         env=message_env)
+    try:
+        assert wait_until(lambda: 'PX4 bridge: setpoint ->' in bridge.output(), 20.0), \
+            bridge.output()
+        bridge.proc.send_signal(signal.SIGSTOP)
+        time.sleep(0.4)  # what is tested is a stop of this length
+        bridge.proc.send_signal(signal.SIGCONT)
+        assert wait_until(lambda: 'watchdog: the 50 Hz loop missed' in bridge.output(), 5.0), \
+            bridge.output()
+        assert bridge.alive()
+    finally:
+        assert bridge.stop() == 0
+    assert 'Traceback' not in bridge.output()
 
 
 @pytest.mark.parametrize('exe, package', [('px4_bridge', 'px4_msgs'),
