@@ -238,13 +238,10 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
                 end = min(max(end, f.t + hold_s), cap)
             now = f.t
             k = int(round((now - t_start) / f.tau))
+            command = None
             if times and f.tick_missed():  # no setpoint this tick: the vehicle flies the last
-                f.advance(t_start)
-                f.deliver()
-                times.append(f.t)
-                states.append(f.vehicle.state.copy())
-                continue
-            if method == 'open_loop':
+                pass
+            elif method == 'open_loop':
                 sp = plan.sample(now - t_start)
                 command = (sp.position, sp.velocity, sp.acceleration)
             elif method == 'dp':
@@ -263,10 +260,11 @@ def fly_waypoints(planner: GreedyPlanner, start, waypoints, method: str = 'close
                 tick = policy.tick(now, swing)
                 sp = tick.setpoint
                 command = (sp.position, sp.velocity, sp.acceleration)
-            f.vehicle.command(*command)
-            if feed_commands:
-                f.kf.add_acceleration(now, command[2])
-            f.reference = (np.asarray(command[0], float), np.asarray(command[1], float))
+            if command is not None:
+                f.vehicle.command(*command)
+                if feed_commands:
+                    f.kf.add_acceleration(now, command[2])
+                f.reference = (np.asarray(command[0], float), np.asarray(command[1], float))
             f.advance(t_start)
             f.deliver()
             times.append(f.t)
