@@ -12,7 +12,8 @@ preset in the same run.
   the per-tick cost of the policy, and of it the budget's governor alone;
 * one plan from (-20,-20,15) with the 15 deg budget and the settle, and one that takes all
   750 steps (15 s): from there under a 4 deg budget, which does not arrive in time; and from
-  there under 15 and 10 deg with the 12 s minimum-time approach.
+  there under 15 and 10 deg with the 12 s minimum-time approach; and minimum-time plans
+  from (4.6,4.9,4.8), off the diagonal, where x and y are two programs, under 10 and 6 deg.
 
 Medians over repeats [ms, or us per action]; ratios to the paper preset.
 
@@ -33,6 +34,8 @@ from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.psi_file import load_psi_file
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
+#: A start [m] off the diagonal: x's and y's programs differ, and both are solved.
+OFF_DIAGONAL = (4.6, 4.9, 4.8)
 CASES = {'paper preset': ('psi_3d.yaml', 0.0, 0.0, 0.0, 'paper', 0.0),
          'coupled, no budget': ('psi_coupled.yaml', 0.0, 6.0, 1.2, 'paper', 0.0),
          'coupled, 10 deg': ('psi_coupled.yaml', 10.0, 0.0, 1.2, 'paper', 0.0),
@@ -100,7 +103,7 @@ def main() -> None:
                     p.aim.governor.fraction_one(s)
                 row['governor_us'].append(1e6 * (time.perf_counter() - t0) / len(states))
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
-    far, full, far_min_time = [], [], {15.0: [], 10.0: []}
+    far, full, far_min_time, off_diagonal = [], [], {15.0: [], 10.0: []}, {10.0: [], 6.0: []}
     for _ in range(max(3, args.repeats // 3)):
         far.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=15.0, settle_s=1.2),
                            (-20.0, -20.0, 15.0))[0])
@@ -110,6 +113,9 @@ def main() -> None:
         for budget, times in far_min_time.items():
             times.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=budget, settle_s=1.2,
                                                min_time_s=12.0), (-20.0, -20.0, 15.0))[0])
+        for budget, times in off_diagonal.items():
+            times.append(plan_ms(GreedyPlanner(coupled, max_swing_deg=budget, settle_s=1.2,
+                                               min_time_s=12.0), OFF_DIAGONAL)[0])
     base = statistics.median(out['paper preset']['plan_ms'])
     summary = {name: {'steps': r['steps'], 'plan_ms': round(statistics.median(r['plan_ms']), 2),
                       'plan_ratio': round(statistics.median(r['plan_ms']) / base, 2),
@@ -126,6 +132,9 @@ def main() -> None:
         'us_per_step': round(1e3 * statistics.median(m / n for m, n in full), 1)}
     for budget, times in far_min_time.items():
         summary[f'coupled, {budget:g} deg, minimum-time approach, from (-20,-20,15)'] = {
+            'plan_ms': round(statistics.median(times), 1)}
+    for budget, times in off_diagonal.items():
+        summary[f'coupled, {budget:g} deg, minimum-time approach, from {OFF_DIAGONAL}'] = {
             'plan_ms': round(statistics.median(times), 1)}
     print(json.dumps(summary, indent=1))
 

@@ -7,7 +7,9 @@ goal, four in ten moving at up to 1 m/s per axis; both planning models; budgets 
 and 15 deg. Each start's first search (the budget share ``FIRST_MARGIN``) runs twice side
 by side, from the shipped guess and from the old one (1.15 times the slower horizontal
 axis' rest-to-rest time plus its stopping time, ``ceil(1.15 t / tau) + 1``; first stride
-1/32 of the guess), counting the tries and timing them. Each try solves the cone programs.
+1/32 of the guess), counting the tries and timing them (the reference's own programs
+after the search too). Each try solves the cone programs with the amplitude asked at the
+knots only.
 
     python bench/min_time_guess.py [--per-case 10] [--seed 2]
 """
@@ -49,9 +51,9 @@ def search(state, split, guess, divisor, model, lin, longest) -> tuple[int, int,
     tries = [0]
     solve_all = min_time._solve_all
 
-    def counted(axes, steps):
-        tries[0] += 1
-        return solve_all(axes, steps)
+    def counted(axes, steps, knots_only=False):
+        tries[0] += knots_only  # the search's tries; not the reference's own programs
+        return solve_all(axes, steps, knots_only)
 
     load = model.load
     omega = math.sqrt(load.gravity / load.cable_length)

@@ -20,10 +20,12 @@ from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.min_time import (
     AXES,
+    REFERENCE_TRIES,
     SLACK_STEPS,
     AxisProgram,
     Linearization,
     _guess_steps,
+    _plan,
     _solve_all,
     axis_split,
     flown_peak,
@@ -75,18 +77,26 @@ def test_the_reference_rests_at_the_goal_within_the_limits_and_the_budget(start,
 
 @pytest.mark.parametrize('start, swing, velocity', STARTS[:3])
 def test_no_shorter_flight_is_feasible(start, swing, velocity):
-    """The search's claim: the reference is SLACK_STEPS longer than the least, and one
-    step less than the least, some axis has no flight to rest within its share of the
-    budget."""
-    state, ref, _, lin = reference_for(start, swing, velocity, 8.0)
+    """The search's claim: one step short of the least it finds, no flight to rest within
+    its share of the budget is feasible for some axis even with the amplitude asked at the
+    knots only, so none is asked at every step either; at the least that relaxation is
+    feasible, and the reference is SLACK_STEPS longer, or the first a step apart after that
+    the whole program is feasible at."""
+    state, ref, gains, lin = reference_for(start, swing, velocity, 8.0)
     assert ref.planned_swing <= math.radians(8.0)
     split = axis_split(state, ref.planned_swing, OMEGA)
     axes = [AxisProgram(lin.A[np.ix_(list(i), list(i))], lin.dA[np.ix_(list(i), list(i))],
                         lin.B[list(i), u], state[list(i)], amp, LIMIT, OMEGA)
             for (i, u), amp in zip(AXES, (*split, None))]
-    least = ref.steps - SLACK_STEPS
-    assert _solve_all(axes, least) is not None
+    least, planned = _plan(lin, state, split, len(gains), LIMIT, OMEGA, 0.02)
+    assert planned.steps == ref.steps
+    np.testing.assert_allclose(planned.actions, ref.actions, atol=1e-6)
+    assert _solve_all(axes, least, knots_only=True) is not None
+    assert _solve_all(axes, least - 1, knots_only=True) is None
     assert _solve_all(axes, least - 1) is None
+    assert least + SLACK_STEPS <= ref.steps < least + SLACK_STEPS + REFERENCE_TRIES
+    for shorter in range(least + SLACK_STEPS, ref.steps):
+        assert _solve_all(axes, shorter) is None
 
 
 @pytest.mark.parametrize('p, v', [(2.0, 0.0), (-3.0, 0.0), (0.0, 1.5), (0.0, -1.5), (1.0, 2.0),
@@ -115,9 +125,9 @@ def test_the_stopping_time_is_the_bang_bang_time_to_rest(p, v):
 @pytest.mark.parametrize('budget', [12.0, 5.0])
 def test_the_first_guess_of_the_search_is_near_the_least(start, swing, velocity, budget):
     """The guess decides only the cost, not the result; a broken one would show here."""
-    state, ref, _, _ = reference_for(start, swing, velocity, budget)
-    least = ref.steps - SLACK_STEPS
+    state, ref, gains, lin = reference_for(start, swing, velocity, budget)
     split = axis_split(state, ref.planned_swing, OMEGA)
+    least, _ = _plan(lin, state, split, len(gains), LIMIT, OMEGA, 0.02)
     assert abs(_guess_steps(state, split, 0.02, OMEGA, LIMIT) - least) <= 0.08 * least
 
 

@@ -18,8 +18,13 @@ For a number of steps ``n`` each axis is then a second-order cone program (Clara
 every action within the limits and every amplitude within its share, at least effort and
 jerk. z is solved first: its actions scale the horizontal pendulums' stiffness along the
 way (:class:`Linearization`). Feasibility grows with ``n`` (but for the odd step the grid of
-knots makes), so a search from a guess finds the least one; the reference is the solution
-:data:`SLACK_STEPS` later.
+knots makes), so a search from a guess finds the least one. The search's tries ask the
+amplitude at the knots only, one program an axis: a relaxation, so one step short of its
+least no flight is feasible either way. The whole program, which asks it wherever its
+solution broke it between the knots too (up to seven programs an axis), is solved for the
+reference only, :data:`SLACK_STEPS` after that least (or the first feasible a step apart
+after it). Searching the whole program instead cost 1.2-3.9 times as much for the same
+references but for a step or three.
 
 It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
 settle's LQR for the same time to go, so what the linearization misses (the pendulum's
@@ -80,6 +85,9 @@ GUESS_SHORT_STEPS = 4
 #: A reference is planned this many steps longer than the least feasible, the freedom the
 #: jerk weight (:data:`.min_time_axis.JERK_WEIGHT`) needs to brake smoothly.
 SLACK_STEPS = 5
+#: How many numbers of steps from the least plus :data:`SLACK_STEPS` on the whole program
+#: is tried at, a step apart, before the plan gives up (the greedy approach flies).
+REFERENCE_TRIES = 4
 
 
 @dataclass(frozen=True)
@@ -128,19 +136,21 @@ def axis_split(state, swing_rad: float, omega: float) -> tuple[float, float] | N
     return float(bx), float(by)
 
 
-def _solve_all(axes: list[AxisProgram], steps: int) -> list | None:
+def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) -> list | None:
     """Every axis' flight of ``steps`` steps, z first (its actions set the horizontal axes'
     pendulum), or None where one is infeasible. Where y's program is x's, or its mirror
-    image (start negated), x's solution is reused."""
+    image (start negated), x's solution is reused. ``knots_only``: the horizontal axes'
+    amplitude asked at the knots only (:meth:`AxisProgram.solve`)."""
     z = axes[2].solve(steps)
     if z is None:
         return None
     x_axis, y_axis = axes[:2]
-    x = x_axis.solve(steps, z[0])
+    x = x_axis.solve(steps, z[0], knots_only)
     if x is None:
         return None
     mirror = x_axis.mirror_of(y_axis)
-    y = y_axis.solve(steps, z[0]) if mirror is None else (mirror * x[0], mirror * x[1])
+    y = y_axis.solve(steps, z[0], knots_only) if mirror is None \
+        else (mirror * x[0], mirror * x[1])
     return None if y is None else [x, y, z]
 
 
@@ -244,17 +254,18 @@ def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
         axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
                                 amplitude, limit, omega, knot_steps))
     guess = _guess_steps(state, split, tau, omega, limit) if lo == 0 else lo + 2 * SLACK_STEPS
-    # Memoized: the slack's number of steps is often one the search has already solved.
-    solve = functools.lru_cache(maxsize=None)(functools.partial(_solve_all, axes))
-    found = _least_steps(solve, longest, lo, guess)
+    found = _least_steps(functools.partial(_solve_all, axes, knots_only=True), longest, lo,
+                         guess)
     if found is None:
         return None
-    least, solutions = found
-    steps = least
-    if least + SLACK_STEPS <= longest:
-        slack = solve(least + SLACK_STEPS)
-        if slack is not None:
-            steps, solutions = least + SLACK_STEPS, slack
+    least = found[0]
+    first = min(least + SLACK_STEPS, longest)
+    for steps in range(first, min(first + REFERENCE_TRIES, longest + 1)):
+        solutions = _solve_all(axes, steps)
+        if solutions is not None:
+            break
+    else:
+        return None
     actions = np.zeros((steps, 3))
     states = np.zeros((steps + 1, 10))
     for (idx, u), (a, x) in zip((AXES[0], AXES[1], AXES[2]), solutions):

@@ -91,7 +91,7 @@ class AxisProgram:
             return -1.0
         return None
 
-    def solve(self, steps: int, vertical: np.ndarray | None = None
+    def solve(self, steps: int, vertical: np.ndarray | None = None, knots_only: bool = False
               ) -> tuple[np.ndarray, np.ndarray] | None:
         """Actions (steps,) and states (steps + 1, n) of the least-effort feasible flight
         under the vertical actions ``vertical`` (steps,) [m/s^2] (None: hover), or None
@@ -99,12 +99,16 @@ class AxisProgram:
 
         The amplitude is first asked only at the knots: where that is infeasible, so is
         asking it at every step. Where the solution swings beyond it between knots, those
-        steps are asked too, and the program solved again, until no step does."""
+        steps are asked too, and the program solved again, until no step does.
+        ``knots_only``: stop after the first solve (the relaxation a search brackets with,
+        :mod:`.min_time`); its solution may swing beyond the amplitude between knots."""
         uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
         program = _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
         if self.amplitude is None:
             return program.solve(np.zeros(0, int))
         asked = program.knots[1:] - 1
+        if knots_only:
+            return program.solve(asked)
         for _ in range(_CUT_ROUNDS):
             solved = program.solve(asked)
             if solved is None:
