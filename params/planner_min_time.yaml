@@ -4,8 +4,8 @@
 # planner_coupled.yaml. For a vehicle that tracks its setpoints closely: on a plant whose
 # attitude loop lags (the MuJoCo quadrotor) it arrives later than planner_coupled.yaml
 # (docs/results.md). The node builds the tracking LQR's table at start-up (about 1.3 s,
-# 101 MB), and each plan solves its cone programs (0.04-0.33 s on a 2-core AMD EPYC), so a
-# new plan takes over replan_lead = 0.6 s after its request, to cover that in flight.
+# 101 MB), and each plan solves its cone programs (up to 0.13 s on a 2-core AMD EPYC), so a
+# new plan takes over replan_lead = 0.3 s after its request, to cover that in flight.
 # Everything else as in planner.yaml, whose defaults are the paper's planner.
 #   ros2 run swingfree_ros planner_node --ros-args --params-file params/planner_min_time.yaml
 swingfree_planner:
@@ -15,4 +15,4 @@ swingfree_planner:
     goal_horizon: 0.0           # m, none: the budget's governor chooses the aim
     settle_s: 1.2               # s, the terminal settle (LQR to rest)
     min_time_s: 12.0            # s, the longest minimum-time approach
-    replan_lead: 0.6            # s, a new plan takes over this long after its request
+    replan_lead: 0.3            # s, a new plan takes over this long after its request

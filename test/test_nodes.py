@@ -325,7 +325,7 @@ def test_the_min_time_preset_plans_the_minimum_time_trajectory_and_flies_it(ros,
     start, goal = (-1.5, 1.5, 0.8), (0.5, -0.5, 1.2)
     preset = yaml.safe_load((params_dir() / 'planner_min_time.yaml').read_text())
     params = preset['swingfree_planner']['ros__parameters']
-    assert params['min_time_s'] == 12.0 and params['replan_lead'] == 0.6
+    assert params['min_time_s'] == 12.0 and params['replan_lead'] == 0.3
     sim = NodeProcess('sim_vehicle', '/mt', {'initial_position': HOME}, tmp_path / 'sim.log')
     node = NodeProcess('planner_node', '/mt', params, tmp_path / 'planner.log')
     probe = Probe('/mt')

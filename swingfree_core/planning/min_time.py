@@ -23,8 +23,8 @@ amplitude at the knots only, one program an axis: a relaxation, so one step shor
 least no flight is feasible either way. The whole program, which asks it wherever its
 solution broke it between the knots too (up to seven programs an axis), is solved for the
 reference only, :data:`SLACK_STEPS` after that least (or the first feasible a step apart
-after it). Searching the whole program instead cost 1.2-3.9 times as much for the same
-references but for a step or three.
+after it). Searching the whole program instead cost 1.3-3 times as much, for references
+within 3 steps of these (``docs/benchmarks.md``).
 
 It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
 settle's LQR for the same time to go, so what the linearization misses (the pendulum's
