@@ -212,6 +212,30 @@ def test_with_a_12_s_reach_far_starts_fly_it_and_beat_dp_at_their_time(simulator
     assert np.max(swing_deg(dp_states)) > budget
 
 
+@pytest.mark.parametrize('model', [PaperModel(), make_planning_model('pendulum')],
+                         ids=['paper', 'pendulum'])
+def test_the_knock_checks_bound_is_never_below_its_prediction(model):
+    """The knock check decides on a bound first (the reference's largest swing ahead plus
+    the tail's largest column norms times the deviation); it may only skip the prediction
+    where that is within the limit too: the bound is never below the predicted peak."""
+    response = TerminalSettle(1.2, min_time_s=6.0).min_time_response(model)
+    state, ref, _, _ = reference_for((3.0, 2.5, 1.5), (0, 0), (0.5, -0.4, 0), 8.0, model)
+    rng = np.random.default_rng(3)
+    scales = np.array([0.05, 0.05, 0.05, 0.1, 0.1, 0.1, 0.01, 0.01, 0.05, 0.05])
+    decided = []
+    for j in rng.integers(0, ref.steps - 1, 60):
+        k = len(response.gains) - ref.steps + j
+        for size in (1e-3, 1e-1, 1.0, 5.0):
+            deviation = size * scales * rng.standard_normal(10)
+            bound = ref.tail_peaks[j] + response.swing_tail_columns[k] @ np.abs(deviation)
+            peak = ref.peak_after(j, response.swing_tails[k] @ deviation)
+            assert bound >= peak * (1.0 - 1e-12), (j, size, bound, peak)
+            decided.append(bound < math.radians(8.0 + 1.0))  # the check's limit
+    assert any(decided) and not all(decided)  # both: the bound decides, or the prediction
+    assert ref.tail_peaks[-1] == 0.0
+    assert ref.tail_peaks[0] == pytest.approx(np.max(np.linalg.norm(ref.swings[1:], axis=1)))
+
+
 def test_a_knock_hands_over_to_the_greedy_law_which_still_arrives():
     """A 40 deg/s knock one second into the reference: the rest of it would swing beyond the
     budget, so the greedy law takes over under the budget, and a settle ends the flight."""

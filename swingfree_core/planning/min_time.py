@@ -113,6 +113,13 @@ class MinTimeReference:
         scale = np.array([1.0, 1.0, 1.0 / omega, 1.0 / omega])
         return cls(actions, states, states[:, 6:10] * scale, planned_swing)
 
+    @functools.cached_property
+    def tail_peaks(self) -> np.ndarray:
+        """(n + 1,): the largest swing amplitude [rad] of the reference after each step
+        ``j`` (0 after the last)."""
+        norms = np.linalg.norm(self.swings, axis=1)
+        return np.r_[np.maximum.accumulate(norms[::-1])[::-1][1:], 0.0]
+
     def peak_after(self, j: int, deviation_swings: np.ndarray) -> float:
         """The largest swing amplitude [rad] after step ``j``, with ``deviation_swings``
         (n - j, 4) added: the linear prediction of a deviation's share."""

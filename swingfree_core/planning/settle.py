@@ -138,6 +138,9 @@ class SettleResponse:
         one after the other (tail ``k`` starts at row ``tail_offsets[k]``), for the compiled
         search of :meth:`shortest_start`
     omega2 : the load's ``g / L`` [1/s^2]
+    swing_tail_columns : (steps, 10), per tail ``k`` and state component ``c``, the largest
+        norm of column ``c`` of its swing rows, so ``swing_tail_columns[k] @ |x|`` bounds the
+        swing [rad] any row of tail ``k`` takes from ``x`` (the knock check's first test)
     """
 
     gains: np.ndarray
@@ -146,6 +149,7 @@ class SettleResponse:
     tail_rows: np.ndarray
     tail_offsets: np.ndarray
     omega2: float
+    swing_tail_columns: np.ndarray
 
     @classmethod
     def of(cls, duration: float, model: PaperModel, cost: DPCost = DPCost()
@@ -167,8 +171,11 @@ class SettleResponse:
                 phi = closed[j] @ phi
                 rows[r, 3:] = scale @ phi[6:10]
         tails = [slice(offsets[k], offsets[k + 1]) for k in range(n)]
+        # Made here, with the table (45 ms for 12 s), not in the tick that first needs it.
+        columns = np.sqrt(np.einsum('rij,rij->rj', rows[:, 3:], rows[:, 3:]))
         return cls(gains, tuple(rows[t, :3] for t in tails), tuple(rows[t, 3:] for t in tails),
-                   rows, offsets, omega * omega)
+                   rows, offsets, omega * omega,
+                   np.maximum.reduceat(columns, offsets[:-1], axis=0))
 
     def swing_peak(self, state, k: int = 0) -> float:
         """Largest swing amplitude [rad] of the settle from ``state`` at its step ``k`` on."""

@@ -172,8 +172,14 @@ class SettleRun:
             return self.settle.continues(state, k, self._active, self.max_swing_deg)
         j = k - self._first
         deviation = np.asarray(state, float) - self.reference.states[j]
-        peak = self.reference.peak_after(j, self._active.swing_tails[k] @ deviation)
-        return peak <= math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + 1.0)
+        limit = math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + 1.0)
+        # A bound first (the triangle inequality): tracked as planned, the deviation is
+        # small and the bound decides; the prediction itself costs the rest of the steps.
+        bound = self.reference.tail_peaks[j] + float(
+            self._active.swing_tail_columns[k] @ np.abs(deviation))
+        if bound < limit * (1.0 - 1e-12):
+            return True
+        return self.reference.peak_after(j, self._active.swing_tails[k] @ deviation) <= limit
 
     def _damped(self, state) -> bool:
         """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
