@@ -6,10 +6,9 @@ Random starts (seeded): positions uniform in a cube of half-width 1, 3, 8 or 20 
 goal, four in ten moving at up to 1 m/s per axis; both planning models; budgets 4, 6, 8, 10
 and 15 deg. Each start's first search (the budget share ``FIRST_MARGIN``) runs twice side
 by side, from the shipped guess and from the old one (1.15 times the slower horizontal
-axis' rest-to-rest time plus its stopping time, ``ceil(1.15 t / tau) + 1``; first stride
-1/32 of the guess), counting the tries and timing them (the reference's own programs
-after the search too). Each try solves the cone programs with the amplitude asked at the
-knots only.
+axis' rest-to-rest time plus its stopping time, ``ceil(1.15 t / tau) + 1``), counting the
+tries and timing them (the reference's own programs after the search too). Each try
+solves the least-amplitude programs at the knots (``min_time._Excess``).
 
     python bench/min_time_guess.py [--per-case 10] [--seed 2]
 """
@@ -46,25 +45,25 @@ def horizontal_time(state, split) -> float:
                for i, share in zip((0, 1), split))
 
 
-def search(state, split, guess, divisor, model, lin, longest) -> tuple[int, int, float]:
+def search(state, split, guess, model, lin, longest) -> tuple[int, int, float]:
     """(least steps, tries, seconds) of one first search from ``guess``."""
     tries = [0]
-    solve_all = min_time._solve_all
+    call = min_time._Excess.__call__
 
-    def counted(axes, steps, knots_only=False):
-        tries[0] += knots_only  # the search's tries; not the reference's own programs
-        return solve_all(axes, steps, knots_only)
+    def counted(self, steps):
+        tries[0] += 1  # the search's tries; not the reference's own programs
+        return call(self, steps)
 
     load = model.load
     omega = math.sqrt(load.gravity / load.cable_length)
-    saved = min_time._guess_steps, min_time._solve_all, min_time.GALLOP_DIVISOR
-    min_time._guess_steps, min_time._solve_all, min_time.GALLOP_DIVISOR = guess, counted, divisor
+    saved = min_time._guess_steps
+    min_time._guess_steps, min_time._Excess.__call__ = guess, counted
     try:
         t0 = time.perf_counter()
         found = min_time._plan(lin, state, split, longest, LIMIT, omega, model.tau)
         seconds = time.perf_counter() - t0
     finally:
-        min_time._guess_steps, min_time._solve_all, min_time.GALLOP_DIVISOR = saved
+        min_time._guess_steps, min_time._Excess.__call__ = saved, call
     return (-1 if found is None else found[0]), tries[0], seconds
 
 
@@ -89,8 +88,8 @@ def main() -> None:
                     state[3:6] = rng.uniform(-1.0, 1.0, 3)
                 split = min_time.axis_split(state, min_time.FIRST_MARGIN
                                             * math.radians(budget), omega)
-                new = search(state, split, min_time._guess_steps, 64, model, lin, longest)
-                old = search(state, split, old_guess, 32, model, lin, longest)
+                new = search(state, split, min_time._guess_steps, model, lin, longest)
+                old = search(state, split, old_guess, model, lin, longest)
                 if new[0] < 0:
                     continue
                 rows.append({'least': new[0], 'old_least': old[0],

@@ -20,11 +20,13 @@ from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.min_time import (
     AXES,
+    MODEL_TRIES,
     REFERENCE_TRIES,
     SLACK_STEPS,
     AxisProgram,
     Linearization,
     _guess_steps,
+    _least_steps,
     _plan,
     _solve_all,
     axis_split,
@@ -97,6 +99,47 @@ def test_no_shorter_flight_is_feasible(start, swing, velocity):
     assert least + SLACK_STEPS <= ref.steps < least + SLACK_STEPS + REFERENCE_TRIES
     for shorter in range(least + SLACK_STEPS, ref.steps):
         assert _solve_all(axes, shorter) is None
+
+
+def synthetic_excess(shape: str, least: int, fixed: float):
+    """An excess whose least number of steps within the share is ``least``, and the tries
+    asked of it."""
+    root = least - 0.5
+    shapes = {
+        'model': lambda n: ((root - fixed) / (n - fixed)) ** 2 - 1.0 if n > fixed else math.inf,
+        'linear': lambda n: 0.01 * (root - n),
+        'steep': lambda n: 10.0 * (root - n),
+        'flat': lambda n: 1e-9 * (root - n),
+        'reach': lambda n: math.inf if n < least - 3 else 0.5 * (root - n),
+    }
+    tries: list[int] = []
+
+    def excess(n: int) -> float:
+        tries.append(n)
+        return shapes[shape](n)
+    return excess, tries
+
+
+@pytest.mark.parametrize('shape', ['model', 'linear', 'steep', 'flat', 'reach'])
+@pytest.mark.parametrize('least, fixed', [(1, 0.0), (2, 0.0), (37, 10.0), (432, 31.0),
+                                          (600, 31.0)])
+@pytest.mark.parametrize('offset', [-40, -4, -1, 0, 1, 9, 60])
+def test_the_search_finds_the_least_whatever_the_excess_looks_like(shape, least, fixed,
+                                                                   offset):
+    """The least it returns is within the share and one step short is not, from any guess,
+    however far the prediction from the excess is off; None where the longest is short."""
+    excess, tries = synthetic_excess(shape, least, fixed)
+    found = _least_steps(excess, 600, 0, least + offset, fixed)
+    assert found == least
+    assert excess(found) <= 0.0 and (found == 1 or excess(found - 1) > 0.0)
+    assert len(tries) - 2 <= MODEL_TRIES + 2 * math.ceil(math.log2(600))  # gallop, bisection
+    if shape == 'model' and abs(offset) <= 9:
+        assert len(tries) - 2 <= 3  # a try, one at the predicted least, one a step below
+    excess, _ = synthetic_excess(shape, least, fixed)
+    assert _least_steps(excess, least - 1, 0, least + offset, fixed) is None if least > 1 \
+        else True
+    excess, _ = synthetic_excess(shape, least, fixed)  # from a known infeasible floor
+    assert _least_steps(excess, 600, least - 1, least + offset, fixed) == least
 
 
 @pytest.mark.parametrize('p, v', [(2.0, 0.0), (-3.0, 0.0), (0.0, 1.5), (0.0, -1.5), (1.0, 2.0),

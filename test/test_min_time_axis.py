@@ -99,6 +99,42 @@ def test_infeasible_when_too_short_or_the_budget_too_small():
     assert axis((0.0, 0.0, math.radians(5.0)), 4.0).solve(200) is None  # starts beyond it
 
 
+@pytest.mark.parametrize('model', [PaperModel(), PendulumModel()], ids=['paper', 'pendulum'])
+@pytest.mark.parametrize('start, amplitude_deg', [((-2.0,), 8.0), ((1.3, 0.4), 6.0),
+                                                  ((0.5, -0.2, 0.03, -0.05), 10.0),
+                                                  ((6.0, 1.0), 12.0)])
+def test_the_least_amplitude_decides_the_relaxation(model, start, amplitude_deg):
+    """Around the least number of steps, the knots-only program is feasible exactly where
+    the least amplitude is within the bound; a flight asked for just that much is feasible,
+    and its amplitude at the knots is no smaller."""
+    program = axis(start, amplitude_deg, model=model)
+    bound = math.radians(amplitude_deg)
+    least = [program.least_amplitude(n) for n in range(40, 400, 6)]
+    first = next(i for i, value in enumerate(least) if value <= bound)
+    for n in range(40 + 6 * first - 12, 40 + 6 * first + 13, 2):
+        value = program.least_amplitude(n)
+        feasible = program.solve(n, knots_only=True) is not None
+        if value == math.inf:  # beyond the action limit's reach
+            assert not feasible
+            continue
+        if abs(value - bound) > 1e-6 * bound:
+            assert feasible == (value < bound), (n, value, bound)
+        tight = axis(start, math.degrees(value) * (1 + 1e-6), model=model)
+        solved = tight.solve(n, knots_only=True)
+        assert solved is not None
+        knots = knot_layout(n)[1:]
+        assert np.max(amplitude(solved[1][knots])) >= value * (1 - 1e-4)
+
+
+def test_the_least_amplitude_is_infinite_where_no_flight_reaches_rest():
+    # From 2 m away at most 2.7 m/s^2 needs 2 sqrt(2 / 2.7) s = 86 steps, bang-bang.
+    assert axis((-2.0,), 8.0).least_amplitude(86) == math.inf
+    assert axis((-2.0,), 8.0).least_amplitude(150) < math.inf
+    # Under a vertical flight too: z's actions change the pendulum, not the reach.
+    z = axis((1.0,), None, which=2).solve(150)
+    assert axis((-2.0,), 8.0).least_amplitude(150, z[0]) < math.inf
+
+
 def test_a_mirror_image_is_recognized_and_its_solution_is_the_negation():
     x, y = axis((-2.0, 0.3), 8.0), axis((-2.0, 0.3), 8.0, which=1)
     assert x.mirror_of(y) == 1.0

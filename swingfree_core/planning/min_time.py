@@ -20,11 +20,15 @@ jerk. z is solved first: its actions scale the horizontal pendulums' stiffness a
 way (:class:`Linearization`). Feasibility grows with ``n`` (but for the odd step the grid of
 knots makes), so a search from a guess finds the least one. The search's tries ask the
 amplitude at the knots only, one program an axis: a relaxation, so one step short of its
-least no flight is feasible either way. The whole program, which asks it wherever its
-solution broke it between the knots too (up to seven programs an axis), is solved for the
-reference only, :data:`SLACK_STEPS` after that least (or the first feasible a step apart
-after it). Searching the whole program instead cost 1.3-3 times as much, for references
-within 3 steps of these (``docs/benchmarks.md``).
+least no flight is feasible either way. Each try solves for the least amplitude at the
+knots, not for feasibility alone: how far that is from the share predicts the least number
+of steps (the bang-bang time scales with the inverse square root of the amplitude), to
+within a step near it, so most searches take three tries where a bisection on feasibility
+took four to six. The whole program, which asks the amplitude wherever its solution broke
+it between the knots too (up to seven programs an axis), is solved for the reference
+only, :data:`SLACK_STEPS` after that least (or the first feasible a step apart after it).
+Searching the whole program instead cost 1.3-3 times as much, for references within 3
+steps of these (``docs/benchmarks.md``).
 
 It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
 settle's LQR for the same time to go, so what the linearization misses (the pendulum's
@@ -52,7 +56,8 @@ from .min_time_axis import KNOT_STEPS, AxisProgram
 from .settle import linearize
 
 __all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
-           'flown_peak', 'axis_split', 'stopping_time', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
+           'flown_peak', 'axis_split', 'stopping_time', 'predicted_least', 'FIRST_MARGIN',
+           'MARGIN_TRIES', 'AXES']
 
 #: The axes of the linearized model: state indices, then the action index. The swing angle
 #: and rate are the third and fourth state of each horizontal axis.
@@ -65,22 +70,23 @@ MARGIN_TRIES = 4
 #: What each axis' budget share must leave above its own swing at the start (the cone is
 #: asked of every step from the first on).
 _START_SHARE = 1.05
-#: The first stride of the search away from its guess: the guess over GALLOP_DIVISOR, at
-#: least GALLOP_STEPS [steps].
+#: The first stride up of the search [steps] from a try beyond the reach of z or of the
+#: action limits (it doubles with every such try).
 GALLOP_STEPS = 4
-GALLOP_DIVISOR = 64
+#: Tries of the search that predict the least from their excess before it bisects.
+MODEL_TRIES = 4
 #: The first try of the search (:func:`_guess_steps`), fitted by least squares to the least
 #: feasible number of steps of 193 plans (both planning models, budgets 4 to 15 deg, starts
 #: up to 35 m away, at rest or moving): the swing is taken in and given back within about
 #: 0.8 half periods of the pendulum beyond the double integrator's time.
-#: ``bench/min_time_guess.py`` fits 0.988 and 0.767 on 98 other plans, where the guess is
-#: 3 steps off at the median (the old one, 1.15 times a rest-to-rest time: 15.5) and a
-#: search takes 5.8 tries instead of 8.1.
+#: ``bench/min_time_guess.py --seed 4`` fits 0.988 and 0.747 on 98 other plans (the least of
+#: the relaxation), where the guess is 3 steps off at the median (the old one, 1.15 times a
+#: rest-to-rest time: 16.5) and a search takes 3.7 tries instead of 4.9.
 GUESS_TIME_FACTOR = 0.99
 GUESS_HALF_PERIODS = 0.78
-#: The guess is this many steps short of the fit [steps]: a try that is infeasible (asked at
-#: the knots only, one solve) costs about half what a feasible one (with its cut rounds)
-#: does, so a search best starts a little short.
+#: The guess is this many steps short of the fit [steps]. It mattered when an infeasible try
+#: cost half a feasible one; with tries that predict the least, 0, 2, 4 and 6 steps short
+#: took 3.31, 3.17, 3.27 and 3.20 tries a search over 64 random ones (a scratch run).
 GUESS_SHORT_STEPS = 4
 #: A reference is planned this many steps longer than the least feasible, the freedom the
 #: jerk weight (:data:`.min_time_axis.JERK_WEIGHT`) needs to brake smoothly.
@@ -161,47 +167,90 @@ def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) ->
     return None if y is None else [x, y, z]
 
 
-def _least_steps(solve: Callable[[int], list | None], longest: int, lo: int, guess: int
-                 ) -> tuple[int, list] | None:
-    """The least number of steps in (``lo``, ``longest``] at which ``solve`` (the axes'
-    :func:`_solve_all`) is feasible (``lo`` steps being known infeasible), with its solutions
-    there; None where even ``longest`` is not feasible.
+#: The least amplitude [rad] taken for none (the solver's tolerance), for an axis whose share
+#: of the budget is zero.
+_AT_REST_RAD = 1e-7
 
-    The search tries ``guess`` first, gallops away from it in strides that double until
-    the least is bracketed, then bisects: the cone programs are the cost, so few tries near
-    a good guess. (To stop at a bracket :data:`SLACK_STEPS` wide and plan the reference
-    from its infeasible end saved about a fifth of the cost, but left less slack where the
-    least was near the bracket's other end: residual swings on the pendulum model up to
-    0.55 deg instead of 0.21.)"""
-    probe = min(max(guess, lo + 1), longest)
-    stride = max(GALLOP_STEPS, probe // GALLOP_DIVISOR)
-    best = solve(probe)
-    if best is None:  # up from the guess, until feasible
-        lo = probe
-        while best is None:
-            if lo >= longest:
-                return None
-            hi = min(lo + stride, longest)
-            best, stride = solve(hi), 2 * stride
-            if best is None:
-                lo = hi
-    else:  # down from the guess, until infeasible
-        hi = probe
-        while hi - lo > 1:
-            probe = max(hi - stride, lo + 1)
-            solved, stride = solve(probe), 2 * stride
-            if solved is None:
-                lo = probe
+
+class _Excess:
+    """How far the relaxation of a number of steps is from feasible (called with it): the
+    largest over x and y of the least amplitude at the knots over the axis' share, less one
+    (<= 0: feasible; inf: z or an axis cannot reach rest in time). z first: its actions set
+    the horizontal axes' pendulum. The axis that bound the last try is solved first, and
+    where it is beyond its share the other is not solved (its excess is the lower bound
+    then); a mirror image (:meth:`AxisProgram.mirror_of`) is not solved again."""
+
+    def __init__(self, axes: list[AxisProgram]) -> None:
+        self.axes = axes
+        self.horizontal = axes[:2] if axes[0].mirror_of(axes[1]) is None else axes[:1]
+
+    def __call__(self, steps: int) -> float:
+        z = self.axes[2].solve(steps)
+        if z is None:
+            return math.inf
+        excess = []
+        for axis in self.horizontal:
+            least, share = axis.least_amplitude(steps, z[0]), axis.amplitude or 0.0
+            if share > 0.0:
+                excess.append(least / share - 1.0)
+            else:  # an axis at rest at the goal, with no share: it must stay there
+                excess.append(0.0 if least <= _AT_REST_RAD else math.inf)
+            if excess[-1] > 0.0:
                 break
-            hi, best = probe, solved
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        solved = solve(mid)
-        if solved is None:
-            lo = mid
+        if len(excess) > 1 and excess[1] > excess[0]:
+            self.horizontal = self.horizontal[::-1]
+        return max(excess)
+
+
+def predicted_least(steps: int, excess: float, fixed_steps: float) -> int:
+    """The least number of steps whose least amplitude is within the share, predicted from
+    one try: ``steps`` less ``fixed_steps`` (the half periods that do not scale) scale as
+    the inverse square root of the amplitude, as a bang-bang time does with its
+    acceleration ``g tan(share)`` (all of ``steps`` where it is not beyond ``fixed_steps``:
+    a flight that short is the swing's, and the prediction at least moves the right way)."""
+    fixed = fixed_steps if steps > fixed_steps else 0.0
+    scaled = fixed + (steps - fixed) * math.sqrt(max(1.0 + excess, 0.0))
+    return math.ceil(scaled - 1e-9)
+
+
+def _least_steps(excess: Callable[[int], float], longest: int, lo: int, guess: int,
+                 fixed_steps: float) -> int | None:
+    """The least number of steps in (``lo``, ``longest``] at which ``excess`` (the axes'
+    :class:`_Excess`) is at most zero (``lo`` steps being known beyond it); None where even
+    ``longest`` is not within it.
+
+    Each try predicts the least from its own excess (:func:`predicted_least`, which is
+    within a step of it near the least), and the next try is there, within the bracket so
+    far: a try above the least, then one a step below it, end most searches, against four
+    to six for a bisection on feasibility alone (``docs/benchmarks.md``). A try beyond the
+    reach of z or of the action limits (no excess to predict from) doubles its stride up;
+    after :data:`MODEL_TRIES` tries so do the tries below the least, and a bracket is
+    bisected: an excess unlike the prediction costs a gallop and a bisection at worst."""
+    hi: int | None = None
+    probe = min(max(guess, lo + 1), longest)
+    stride, last, tries = GALLOP_STEPS, None, 0
+    while True:
+        value, tries = excess(probe), tries + 1
+        if value <= 0.0:
+            hi = probe
         else:
-            hi, best = mid, solved
-    return hi, best
+            lo = probe
+        if math.isfinite(value):
+            last = (probe, value)
+        if hi is not None and hi - lo <= 1:
+            return hi
+        if hi is None and lo >= longest:
+            return None
+        top = longest if hi is None else hi - 1
+        if last is None or (tries >= MODEL_TRIES and hi is None):
+            probe, stride = lo + stride, 2 * stride
+        elif hi is not None and tries >= MODEL_TRIES:
+            probe = (lo + hi) // 2
+        else:
+            probe = predicted_least(*last, fixed_steps)
+            if probe >= last[0] and last[1] <= 0.0:
+                probe = last[0] - 1  # the prediction is the try itself: the step below
+        probe = min(max(probe, lo + 1), top)
 
 
 def stopping_time(p: float, v: float, accel: float) -> float:
@@ -260,12 +309,11 @@ def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
         sel = np.ix_(list(idx), list(idx))
         axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
                                 amplitude, limit, omega, knot_steps))
-    guess = _guess_steps(state, split, tau, omega, limit) if lo == 0 else lo + 2 * SLACK_STEPS
-    found = _least_steps(functools.partial(_solve_all, axes, knots_only=True), longest, lo,
-                         guess)
-    if found is None:
+    guess = _guess_steps(state, split, tau, omega, limit) if lo == 0 else lo + 1
+    least = _least_steps(_Excess(axes), longest, lo, guess,
+                         GUESS_HALF_PERIODS * math.pi / omega / tau)
+    if least is None:
         return None
-    least = found[0]
     first = min(least + SLACK_STEPS, longest)
     for steps in range(first, min(first + REFERENCE_TRIES, longest + 1)):
         solutions = _solve_all(axes, steps)

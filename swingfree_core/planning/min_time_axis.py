@@ -24,6 +24,7 @@ States of the axis relative to the goal: ``(p, v, eta, eta_dot)`` for a horizont
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import clarabel
@@ -46,6 +47,10 @@ JERK_WEIGHT = 100.0
 #: every step; and by how much [1] it may be broken (the solver's own tolerance).
 _CUT_ROUNDS = 6
 _CUT_TOLERANCE = 1e-5
+#: The weight of the effort against the amplitude [rad] in the least-amplitude program: a
+#: trace that breaks the ties between flights of the same amplitude (with none, some of
+#: these programs ended short of the solver's full accuracy).
+_TIE_BREAK = 1e-12
 
 
 def knot_layout(steps: int, knot_steps: int = KNOT_STEPS) -> np.ndarray:
@@ -121,6 +126,15 @@ class AxisProgram:
             asked = np.union1d(asked, program.block_steps(np.flatnonzero(beyond)))
         return program.solve(np.arange(steps))
 
+    def least_amplitude(self, steps: int, vertical: np.ndarray | None = None) -> float:
+        """The least swing amplitude [rad] at the knots of any flight of ``steps`` steps to
+        rest within the action limit, under the vertical actions ``vertical`` (None: hover);
+        inf where none reaches rest. :meth:`solve` with ``knots_only`` is feasible where
+        this is within :attr:`amplitude` (but for the solver's tolerance)."""
+        uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
+        program = _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
+        return program.least_amplitude(program.knots[1:] - 1)
+
 
 class _Program:
     """The cone program of one axis for ``steps`` steps under the per-step transition
@@ -168,17 +182,23 @@ class _Program:
                 [self.x_cols[steps[later]].ravel(), self.u_cols[steps].ravel()],
                 [-coeff[later, :n].ravel(), -coeff[:, n:].ravel()])
 
-    def solve(self, asked: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """The solution with the amplitude asked at the steps ``asked`` (the states after
-        them), or None where infeasible."""
+    def _problem(self, asked: np.ndarray, free_amplitude: bool = False):
+        """The constraint matrix, its right-hand side and cones, with the amplitude asked at
+        the steps ``asked`` (the states after them). ``free_amplitude``: the amplitude is a
+        variable, the last column, instead of the axis' bound."""
         axis, n = self.axis, self.n
+        columns = self.nx + self.nu + free_amplitude
         rows, cols, vals = (list(part) for part in self.base)
         rhs, cones = [self.base_rhs], list(self.cones)
         if len(asked):  # (amplitude, eta_k, eta_dot_k / omega) in the cone
             r1 = len(self.base_rhs) + 3 * np.arange(len(asked))
             first = self.known[asked]
             cone_rhs = np.zeros((len(asked), 3))
-            cone_rhs[:, 0] = axis.amplitude
+            if free_amplitude:
+                rows, cols = rows + [r1], cols + [np.full(len(asked), columns - 1)]
+                vals = vals + [-np.ones(len(asked))]
+            else:
+                cone_rhs[:, 0] = axis.amplitude
             for comp, scale in ((2, 1.0), (3, 1.0 / axis.omega)):
                 coeff = scale * self.maps[asked, comp]
                 r, c, v = self._rows(r1 + comp - 1, coeff, asked)
@@ -188,12 +208,16 @@ class _Program:
             cones += [clarabel.SecondOrderConeT(3)] * len(asked)
         b = np.concatenate(rhs)
         M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(len(b), self.nx + self.nu))
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        solution = clarabel.DefaultSolver(self.P, np.zeros(self.nx + self.nu), M, b, cones,
-                                          settings).solve()
-        if solution.status != clarabel.SolverStatus.Solved:
+                          shape=(len(b), columns))
+        return M, b, cones
+
+    def solve(self, asked: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The solution with the amplitude asked at the steps ``asked`` (the states after
+        them), or None where infeasible."""
+        axis, n = self.axis, self.n
+        M, b, cones = self._problem(asked)
+        solution = _solved(self.P, np.zeros(self.nx + self.nu), M, b, cones)
+        if solution is None:
             return None
         z = np.asarray(solution.x)
         knot_states = np.vstack([axis.x0, z[:self.nx].reshape(-1, n)])
@@ -202,6 +226,25 @@ class _Program:
         inputs = np.c_[knot_states[block], u[block], u[block + 1]]  # (steps, n + 2)
         states = np.vstack([axis.x0, np.einsum('kij,kj->ki', self.maps, inputs)])
         return self.T @ u, states
+
+    def least_amplitude(self, asked: np.ndarray) -> float:
+        """The least amplitude [rad] at the steps ``asked`` of any flight to rest within the
+        action limit (inf where none is)."""
+        M, b, cones = self._problem(asked, free_amplitude=True)
+        q = np.zeros(M.shape[1])
+        q[-1] = 1.0
+        P = sp.block_diag([_TIE_BREAK * self.P, sp.csc_matrix((1, 1))], format='csc')
+        solution = _solved(P, q, M, b, cones)
+        return math.inf if solution is None else float(solution.x[-1])
+
+
+def _solved(P, q, M, b, cones):
+    """Clarabel's solution of ``min x'Px/2 + q'x`` s.t. ``b - Mx`` in ``cones``, or None
+    where it did not solve."""
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solution = clarabel.DefaultSolver(P, q, M, b, cones, settings).solve()
+    return solution if solution.status == clarabel.SolverStatus.Solved else None
 
 
 @dataclass(frozen=True)
