@@ -1,6 +1,6 @@
 """The minimum-time search's first try: how close it is to the least feasible number of steps,
 how many cone-program tries a search takes from it, and the least-squares fit behind
-``GUESS_TIME_FACTOR`` and ``GUESS_HALF_PERIODS`` (``swingfree_core/planning/min_time.py``).
+``GUESS_TIME_FACTOR`` and ``GUESS_HALF_PERIODS`` (``swingfree_core/planning/min_time_search.py``).
 
 Random starts (seeded): positions uniform in a cube of half-width 1, 3, 8 or 20 m about the
 goal, four in ten moving at up to 1 m/s per axis; both planning models; budgets 4, 6, 8, 10
@@ -8,7 +8,7 @@ and 15 deg. Each start's first search (the budget share ``FIRST_MARGIN``) runs t
 by side, from the shipped guess and from the old one (1.15 times the slower horizontal
 axis' rest-to-rest time plus its stopping time, ``ceil(1.15 t / tau) + 1``), counting the
 tries and timing them (the reference's own programs after the search too). Each try
-solves the least-amplitude programs at the knots (``min_time._Excess``).
+solves the least-amplitude programs at the knots (``min_time_search.RelaxationExcess``).
 
     python bench/min_time_guess.py [--per-case 10] [--seed 2]
 """
@@ -23,7 +23,7 @@ import numpy as np
 
 from swingfree_core.defaults import GRAVITY_M_S2
 from swingfree_core.dynamics.planning_models import make_planning_model
-from swingfree_core.planning import min_time
+from swingfree_core.planning import min_time, min_time_search
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
 
 LIMIT = ACTION_SHARE * 3.0
@@ -32,7 +32,7 @@ BUDGETS = (4.0, 6.0, 8.0, 10.0, 15.0)
 
 def old_guess(state, split, tau, omega, limit) -> int:
     t = 0.0
-    for (idx, _), share in zip(min_time.AXES[:2], split):
+    for (idx, _), share in zip(min_time_search.AXES[:2], split):
         accel = GRAVITY_M_S2 * math.tan(max(share, 1e-3))
         t = max(t, 2.0 * math.sqrt(abs(state[idx[0]]) / accel) + abs(state[idx[1]]) / accel)
     return int(math.ceil(1.15 * t / tau)) + 1
@@ -40,7 +40,7 @@ def old_guess(state, split, tau, omega, limit) -> int:
 
 def horizontal_time(state, split) -> float:
     """The fit's feature: the slower horizontal axis' bang-bang time [s]."""
-    return max(min_time.stopping_time(float(state[i]), float(state[i + 3]),
+    return max(min_time_search.stopping_time(float(state[i]), float(state[i + 3]),
                                       GRAVITY_M_S2 * math.tan(share))
                for i, share in zip((0, 1), split))
 
@@ -48,7 +48,7 @@ def horizontal_time(state, split) -> float:
 def search(state, split, guess, model, lin, longest) -> tuple[int, int, float]:
     """(least steps, tries, seconds) of one first search from ``guess``."""
     tries = [0]
-    call = min_time._Excess.__call__
+    call = min_time_search.RelaxationExcess.__call__
 
     def counted(self, steps):
         tries[0] += 1  # the search's tries; not the reference's own programs
@@ -56,14 +56,14 @@ def search(state, split, guess, model, lin, longest) -> tuple[int, int, float]:
 
     load = model.load
     omega = math.sqrt(load.gravity / load.cable_length)
-    saved = min_time._guess_steps
-    min_time._guess_steps, min_time._Excess.__call__ = guess, counted
+    saved = min_time.guess_steps
+    min_time.guess_steps, min_time_search.RelaxationExcess.__call__ = guess, counted
     try:
         t0 = time.perf_counter()
         found = min_time._plan(lin, state, split, longest, LIMIT, omega, model.tau)
         seconds = time.perf_counter() - t0
     finally:
-        min_time._guess_steps, min_time._Excess.__call__ = saved, call
+        min_time.guess_steps, min_time_search.RelaxationExcess.__call__ = saved, call
     return (-1 if found is None else found[0]), tries[0], seconds
 
 
@@ -88,12 +88,12 @@ def main() -> None:
                     state[3:6] = rng.uniform(-1.0, 1.0, 3)
                 split = min_time.axis_split(state, min_time.FIRST_MARGIN
                                             * math.radians(budget), omega)
-                new = search(state, split, min_time._guess_steps, model, lin, longest)
+                new = search(state, split, min_time.guess_steps, model, lin, longest)
                 old = search(state, split, old_guess, model, lin, longest)
                 if new[0] < 0:
                     continue
                 rows.append({'least': new[0], 'old_least': old[0],
-                             'guess': min_time._guess_steps(state, split, model.tau, omega,
+                             'guess': min_time.guess_steps(state, split, model.tau, omega,
                                                             LIMIT),
                              'old_guess': old_guess(state, split, model.tau, omega, LIMIT),
                              'tries': new[1], 'old_tries': old[1], 'ms': 1e3 * new[2],

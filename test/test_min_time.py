@@ -19,19 +19,21 @@ from swingfree_core.flight.plan import Setpoint
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner, rollout
 from swingfree_core.planning.min_time import (
-    AXES,
-    MODEL_TRIES,
     REFERENCE_TRIES,
     SLACK_STEPS,
     AxisProgram,
     Linearization,
-    _guess_steps,
-    _least_steps,
     _plan,
     _solve_all,
     axis_split,
     flown_peak,
     min_time_reference,
+)
+from swingfree_core.planning.min_time_search import (
+    AXES,
+    MODEL_TRIES,
+    guess_steps,
+    least_steps,
     stopping_time,
 )
 from swingfree_core.planning.psi_file import load_psi_file
@@ -129,17 +131,17 @@ def test_the_search_finds_the_least_whatever_the_excess_looks_like(shape, least,
     """The least it returns is within the share and one step short is not, from any guess,
     however far the prediction from the excess is off; None where the longest is short."""
     excess, tries = synthetic_excess(shape, least, fixed)
-    found = _least_steps(excess, 600, 0, least + offset, fixed)
+    found = least_steps(excess, 600, 0, least + offset, fixed)
     assert found == least
     assert excess(found) <= 0.0 and (found == 1 or excess(found - 1) > 0.0)
     assert len(tries) - 2 <= MODEL_TRIES + 2 * math.ceil(math.log2(600))  # gallop, bisection
     if shape == 'model' and abs(offset) <= 9:
         assert len(tries) - 2 <= 3  # a try, one at the predicted least, one a step below
     excess, _ = synthetic_excess(shape, least, fixed)
-    assert _least_steps(excess, least - 1, 0, least + offset, fixed) is None if least > 1 \
+    assert least_steps(excess, least - 1, 0, least + offset, fixed) is None if least > 1 \
         else True
     excess, _ = synthetic_excess(shape, least, fixed)  # from a known infeasible floor
-    assert _least_steps(excess, 600, least - 1, least + offset, fixed) == least
+    assert least_steps(excess, 600, least - 1, least + offset, fixed) == least
 
 
 @pytest.mark.parametrize('p, v', [(2.0, 0.0), (-3.0, 0.0), (0.0, 1.5), (0.0, -1.5), (1.0, 2.0),
@@ -171,7 +173,7 @@ def test_the_first_guess_of_the_search_is_near_the_least(start, swing, velocity,
     state, ref, gains, lin = reference_for(start, swing, velocity, budget)
     split = axis_split(state, ref.planned_swing, OMEGA)
     least, _ = _plan(lin, state, split, len(gains), LIMIT, OMEGA, 0.02)
-    assert abs(_guess_steps(state, split, 0.02, OMEGA, LIMIT) - least) <= 0.08 * least
+    assert abs(guess_steps(state, split, 0.02, OMEGA, LIMIT) - least) <= 0.08 * least
 
 
 def test_the_budget_is_shared_so_the_whole_amplitude_keeps_it():
