@@ -94,7 +94,7 @@ def predicted_least(steps: int, excess: float, fixed_steps: float) -> int:
 
 
 def least_steps(excess: Callable[[int], float], longest: int, lo: int, guess: int,
-                 fixed_steps: float) -> int | None:
+                fixed_steps: float) -> int | None:
     """The least number of steps in (``lo``, ``longest``] at which ``excess`` (the axes'
     :class:`RelaxationExcess`) is at most zero (``lo`` steps being known beyond it); None
     where even ``longest`` is not within it.
@@ -142,7 +142,7 @@ def stopping_time(p: float, v: float, accel: float) -> float:
 
 
 def guess_steps(state: np.ndarray, split: tuple[float, float], tau: float, omega: float,
-                 limit: float) -> int:
+                limit: float) -> int:
     """A first try [steps]: :data:`GUESS_TIME_FACTOR` times the slower horizontal axis'
     bang-bang time (:func:`stopping_time`) at the acceleration that hangs the load at its
     share of the budget, plus :data:`GUESS_HALF_PERIODS` half periods of the pendulum; or
