@@ -18,12 +18,12 @@ For a number of steps ``n`` each axis is then a second-order cone program (Clara
 every action within the limits and every amplitude within its share, at least effort and
 jerk. z is solved first: its actions scale the horizontal pendulums' stiffness along the
 way (:class:`Linearization`). Feasibility grows with ``n`` (but for the odd step the grid of
-knots makes), so a search from a guess finds the least one. The search's tries ask the
-amplitude at the knots only, one program an axis: a relaxation, so one step short of its
-least no flight is feasible either way (:mod:`.min_time_search`: each try predicts the
-least). The whole program, which asks the amplitude wherever its solution broke
-it between the knots too (up to seven programs an axis), is solved for the reference
-only, :data:`SLACK_STEPS` after that least (or the first feasible a step apart after it).
+knots makes), so a search from a guess finds the least one (:mod:`.min_time_search`: each
+try predicts the least). The search's tries ask the amplitude at the knots only, one
+program an axis: a relaxation, so one step short of its least no flight is feasible either
+way. The whole program, which asks the amplitude wherever its solution broke it between the
+knots too (up to seven programs an axis), is solved for the reference only,
+:data:`SLACK_STEPS` after that least (or the first feasible a step apart after it).
 Searching the whole program instead cost 1.3-3 times as much, for references within 3
 steps of these (``docs/benchmarks.md``).
 
@@ -128,7 +128,9 @@ def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) ->
     """Every axis' flight of ``steps`` steps, z first (its actions set the horizontal axes'
     pendulum), or None where one is infeasible. Where y's program is x's, or its mirror
     image (start negated), x's solution is reused. ``knots_only``: the horizontal axes'
-    amplitude asked at the knots only (:meth:`AxisProgram.solve`)."""
+    amplitude asked at the knots only (:meth:`AxisProgram.solve`): the relaxation whose
+    least number of steps the search finds (its own tries solve for the least amplitude,
+    :class:`.min_time_search.RelaxationExcess`)."""
     z = axes[2].solve(steps)
     if z is None:
         return None

@@ -105,10 +105,10 @@ class AxisProgram:
         The amplitude is first asked only at the knots: where that is infeasible, so is
         asking it at every step. Where the solution swings beyond it between knots, those
         steps are asked too, and the program solved again, until no step does.
-        ``knots_only``: stop after the first solve (the relaxation a search brackets with,
-        :mod:`.min_time`); its solution may swing beyond the amplitude between knots."""
-        uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
-        program = _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
+        ``knots_only``: stop after the first solve (the relaxation, feasible where
+        :meth:`least_amplitude` is within the amplitude); its solution may swing beyond the
+        amplitude between knots."""
+        program = self._program(steps, vertical)
         if self.amplitude is None:
             return program.solve(np.zeros(0, int))
         asked = program.knots[1:] - 1
@@ -131,9 +131,14 @@ class AxisProgram:
         rest within the action limit, under the vertical actions ``vertical`` (None: hover);
         inf where none reaches rest. :meth:`solve` with ``knots_only`` is feasible where
         this is within :attr:`amplitude` (but for the solver's tolerance)."""
-        uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
-        program = _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
+        program = self._program(steps, vertical)
         return program.least_amplitude(program.knots[1:] - 1)
+
+    def _program(self, steps: int, vertical: np.ndarray | None) -> '_Program':
+        """The program of ``steps`` steps under the vertical actions ``vertical`` (None:
+        hover), which scale the pendulum's stiffness step by step."""
+        uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
+        return _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
 
 
 class _Program:
