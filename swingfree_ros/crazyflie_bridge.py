@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 import sys
 
+import rclpy
+
 from swingfree_core.bridges.crazyflie import FullStateFields, full_state
 from swingfree_core.bridges.parameters import CRAZYFLIE_BRIDGE_PARAMETERS
 from swingfree_core.bridges.relay import FORWARDING, HOLDING
@@ -70,22 +72,29 @@ class CrazyflieBridge(SetpointBridge):
     def on_stopped(self) -> None:
         self._notify_stop()
 
-    def _notify_stop(self) -> None:
+    def _notify_stop(self, answer_s: float = 0.0) -> None:
         # Called from the watchdog (nothing else to send by then) or at shutdown: waiting a
         # moment for discovery costs nothing, and a server found late is still told.
         if not self.stop_client.wait_for_service(timeout_sec=1.0):
             self.get_logger().warn(f'{self.stop_client.srv_name} is not available: the '
                                    'Crazyflie falls back on its own timeouts')
             return
-        self.stop_client.call_async(self.stop_request)
+        future = self.stop_client.call_async(self.stop_request)
         self.stops_notified += 1
+        if answer_s > 0.0:
+            # At shutdown the process can end before the request has left it; the node has
+            # left the executor by then, so it is spun here until the answer comes.
+            rclpy.spin_until_future_complete(self, future, timeout_sec=answer_s)
+            if not future.done():
+                self.get_logger().warn(f'{self.stop_client.srv_name} did not answer within '
+                                       f'{answer_s:g} s of the stop')
         self.get_logger().info(f'called {self.stop_client.srv_name}: the high-level commander '
                                'takes over')
 
     def destroy_node(self) -> None:
         self.watchdog.stop()
         if self.relay.state in (FORWARDING, HOLDING):
-            self._notify_stop()
+            self._notify_stop(answer_s=1.0)
         super().destroy_node()
 
 
