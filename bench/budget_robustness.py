@@ -18,20 +18,21 @@ from pathlib import Path
 
 import numpy as np
 
-import swingfree_core.planning.greedy as greedy
 from swingfree_core.dynamics.models import make_model
 from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning.aim import GoalAim
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 VALUES = {'coupled': ('psi_coupled.yaml', 0.0, 1.2), 'paper preset': ('psi_3d.yaml', 0.0, 0.0)}
 BUDGETS = {'coupled': (5.0, 8.0, 10.0, 15.0), 'paper preset': (5.0, 8.0)}
 
 
-def planner(name: str, budget: float, factor: float) -> greedy.GreedyPlanner:
+def planner(name: str, budget: float, factor: float) -> GreedyPlanner:
     file, horizon, settle = VALUES[name]
-    p = greedy.GreedyPlanner(load_psi_file(PARAMS / file), max_swing_deg=budget,
+    p = GreedyPlanner(load_psi_file(PARAMS / file), max_swing_deg=budget,
                              goal_horizon_m=horizon, settle_s=settle)
     p.aim = GoalAim.of(horizon, budget, p.aim.governor, factor if factor > 0 else math.inf)
     return p
@@ -51,7 +52,7 @@ def sweep(job) -> dict:
     arrived = []
     times = []
     for start in random_starts(n):
-        result = greedy.rollout(planner(name, budget, factor), make_model('paper'), start[None])
+        result = rollout(planner(name, budget, factor), make_model('paper'), start[None])
         arrived.append(bool(result.reached[0]))
         if result.reached[0]:
             times.append(float(result.arrival_time[0]))
@@ -62,8 +63,8 @@ def sweep(job) -> dict:
 def far(job) -> dict:
     factor, noisy = job
     start = make_state((-20.0, -20.0, 15.0))[None]
-    paper = greedy.rollout(planner('coupled', 15.0, factor), make_model('paper'), start)
-    runs = [greedy.rollout(planner('coupled', 15.0, factor), make_model('noisy', seed=s), start)
+    paper = rollout(planner('coupled', 15.0, factor), make_model('paper'), start)
+    runs = [rollout(planner('coupled', 15.0, factor), make_model('noisy', seed=s), start)
             for s in range(noisy)]
     reached = [r for r in runs if r.reached[0]]
     return {'factor': factor, 'paper_arrival_s': round(float(paper.arrival_time[0]), 2),

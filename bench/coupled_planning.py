@@ -30,8 +30,9 @@ import numpy as np
 
 from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.planning import settle_run
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 #: A start [m] off the diagonal: x's and y's programs differ, and both are solved.

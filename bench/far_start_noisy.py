@@ -19,8 +19,9 @@ import numpy as np
 from swingfree_core.dynamics.models import make_model
 from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.dynamics.state import make_state
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 
 PARAMS = Path(__file__).resolve().parents[1] / 'params'
 START = make_state((-20.0, -20.0, 15.0))[None]

@@ -23,8 +23,9 @@ from swingfree_core.dynamics.models import make_model
 from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning.aim import GoalAim
 from swingfree_core.planning.governor import ReferenceGovernor
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 
 COUPLED = load_psi_file(Path(__file__).resolve().parents[1] / 'params' / 'psi_coupled.yaml')
 BUDGETS = (5.0, 8.0, 10.0, 15.0)

@@ -23,8 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from swingfree_core.dynamics.models import PaperModel  # noqa: E402
 from swingfree_core.dynamics.state import make_state  # noqa: E402
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout  # noqa: E402
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner  # noqa: E402
 from swingfree_core.planning.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
+from swingfree_core.planning.rollout import rollout  # noqa: E402
 from swingfree_core.planning.value import Reward, ValueFunction  # noqa: E402
 
 BASE = TrainingConfig.from_yaml(Path(__file__).resolve().parents[1] / 'params/train_3d.yaml')

@@ -20,8 +20,9 @@ from swingfree_core.dynamics.state import (
     make_state,  # noqa: E402
     swing_deg,  # noqa: E402
 )
-from swingfree_core.planning.greedy import GreedyPlanner, rollout  # noqa: E402
+from swingfree_core.planning.greedy import GreedyPlanner  # noqa: E402
 from swingfree_core.planning.learning import TrainingConfig, run_trial, with_overrides  # noqa: E402
+from swingfree_core.planning.rollout import rollout  # noqa: E402
 from swingfree_core.planning.value import Reward, ValueFunction  # noqa: E402
 
 BASE = TrainingConfig.from_yaml(Path(__file__).resolve().parents[1] / 'params/train_3d.yaml')

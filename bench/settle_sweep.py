@@ -22,8 +22,9 @@ from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.dynamics.state import make_state, swing_deg
 from swingfree_core.evaluation.experiments import hold
 from swingfree_core.planning import settle
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 
 COUPLED = load_psi_file(Path(__file__).resolve().parents[1] / 'params' / 'psi_coupled.yaml')
 #: (planning model, simulator): the preset on its own model, on the pendulum model, and the

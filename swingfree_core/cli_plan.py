@@ -22,8 +22,9 @@ from .dynamics.state import LoadParams, make_state
 from .evaluation.trajectory_csv import write_trajectory_csv
 from .planning.actions import ActionGrid
 from .planning.arrival import ArrivalRule
-from .planning.greedy import GreedyPlanner, rollout
+from .planning.greedy import GreedyPlanner
 from .planning.psi_file import load_psi_file
+from .planning.rollout import rollout
 from .planning.summary import TrajectorySummary
 
 __all__ = ['add_plan', 'cmd_plan']

@@ -17,9 +17,10 @@ from swingfree_core.planning.coupled_value import (
     coupled_weight_matrix,
     fit_negative_definite,
 )
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner
 from swingfree_core.planning.learning import TrainingConfig, run_trial, with_overrides
 from swingfree_core.planning.psi_file import load_psi, load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.value import PsiFileError
 from swingfree_core.resources import params_dir
 

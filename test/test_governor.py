@@ -15,8 +15,9 @@ from swingfree_core.planning.governor import (
     GOVERNOR_HORIZON_S,
     ReferenceGovernor,
 )
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.settle import linearize
 from swingfree_core.resources import params_dir
 

@@ -17,7 +17,7 @@ from swingfree_core.flight.closed_loop import ClosedLoopPolicy
 from swingfree_core.flight.closed_loop_flight import ClosedLoopFlight
 from swingfree_core.flight.plan import Setpoint
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.min_time import (
     REFERENCE_TRIES,
     SLACK_STEPS,
@@ -37,6 +37,7 @@ from swingfree_core.planning.min_time_search import (
     stopping_time,
 )
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
 from swingfree_core.resources import params_dir
 

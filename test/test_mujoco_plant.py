@@ -193,7 +193,7 @@ def test_the_plant_as_a_simulator_keeps_one_vehicle_per_trajectory(planner):
     from swingfree_core.dynamics.state import make_state
     from swingfree_core.evaluation.experiments import hold, make_simulator
     from swingfree_core.planning.arrival import ArrivalRule
-    from swingfree_core.planning.greedy import rollout
+    from swingfree_core.planning.rollout import rollout
     sim = make_simulator('mujoco')
     starts = np.stack([make_state((-1.0, 0.5, 0.2)), make_state((0.8, -0.6, -0.4))])
     result = rollout(planner, sim, starts, 4.0, ArrivalRule.for_load(sim.load))

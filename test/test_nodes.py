@@ -250,8 +250,9 @@ def test_a_bad_psi_file_stops_the_node_with_one_line(ros, tmp_path):
 def _core_steps(value_file, start, goal, planning_model='paper', **planner_args) -> int:
     """Steps of the plan the core planner makes (on its own planning model, as a node does)."""
     from swingfree_core.dynamics.planning_models import make_planning_model
-    from swingfree_core.planning.greedy import GreedyPlanner, rollout
+    from swingfree_core.planning.greedy import GreedyPlanner
     from swingfree_core.planning.psi_file import load_psi_file
+    from swingfree_core.planning.rollout import rollout
     from swingfree_core.resources import params_dir
     model = make_planning_model(planning_model)
     planner = GreedyPlanner(load_psi_file(params_dir() / value_file), model=model,

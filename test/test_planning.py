@@ -13,8 +13,9 @@ from swingfree_core.dynamics.models import PaperModel, PendulumModel
 from swingfree_core.dynamics.state import make_state, swing_deg
 from swingfree_core.evaluation.trajectory_csv import read_trajectory_csv
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.value import PsiBatch, ValueFunction
 
 PSI_3D = load_psi(Path(__file__).resolve().parents[1] / 'params' / 'psi_3d.yaml')

@@ -8,8 +8,9 @@ from swingfree_core.dynamics.models import PaperModel, PendulumModel
 from swingfree_core.dynamics.planning_models import PendulumStepModel, make_planning_model
 from swingfree_core.dynamics.state import LoadParams, make_state
 from swingfree_core.errors import ConfigError
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.settle import linearize
 from swingfree_core.resources import params_dir
 

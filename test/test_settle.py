@@ -14,8 +14,9 @@ from swingfree_core.evaluation.experiments import hold
 from swingfree_core.flight.closed_loop import ClosedLoopPolicy
 from swingfree_core.flight.plan import plan_flight
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.settle import (
     ACTION_SHARE,
     RESTART_SWING_SHARE,

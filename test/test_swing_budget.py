@@ -15,8 +15,9 @@ from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.aim import GoalAim
 from swingfree_core.planning.argmax_scalar import quadratic_from_affine, terms_array
 from swingfree_core.planning.arrival import ArrivalRule
-from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from swingfree_core.planning.greedy import FINE_GRID, GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.swing_budget import (
     brute_force_budget_argmax,
     budget_quadratic,
@@ -218,7 +219,8 @@ import json, numba, numpy as np
 from swingfree_core.dynamics.models import PaperModel
 from swingfree_core.planning import argmax_scalar, budget_multiplier, governor, quadric_ranges
 from swingfree_core.planning import swing_budget
-from swingfree_core.planning.greedy import GreedyPlanner, rollout
+from swingfree_core.planning.greedy import GreedyPlanner
+from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.resources import params_dir
 

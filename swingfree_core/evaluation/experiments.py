@@ -19,7 +19,8 @@ from ..dynamics.protocol import Dynamics
 from ..dynamics.state import LoadParams, P, V, make_state, swing_deg
 from ..errors import ConfigError
 from ..planning.arrival import ArrivalRule
-from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.greedy import FINE_GRID, GreedyPlanner
+from ..planning.rollout import rollout
 from ..planning.summary import TrajectorySummary
 from ..planning.value import PsiBatch, ValueFunction
 from .baselines import ACCEL_LIMIT, cubic, dp_lqr, execute, shaped, zv_shaper, zvd_shaper

@@ -32,7 +32,8 @@ from ..dynamics.state import LoadParams, swing_deg
 from ..errors import ConfigError
 from ..planning.arrival import ArrivalRule
 from ..planning.coupled_value import CoupledValue
-from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.greedy import FINE_GRID, GreedyPlanner
+from ..planning.rollout import rollout
 from ..planning.value import ValueFunction
 from .baselines import cubic, dp_lqr, execute, minimum_jerk, shaped, zv_shaper, zvd_shaper
 from .experiments import hold, make_simulator, start_states

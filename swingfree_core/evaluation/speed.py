@@ -18,8 +18,9 @@ from ..dynamics.models import PaperModel
 from ..dynamics.state import make_state
 from ..planning.argmax import brute_force_argmax
 from ..planning.arrival import ArrivalRule
-from ..planning.greedy import FINE_GRID, GreedyPlanner, rollout
+from ..planning.greedy import FINE_GRID, GreedyPlanner
 from ..planning.learning import TrainingConfig, run_trial, with_overrides
+from ..planning.rollout import rollout
 from ..planning.value import ValueFunction
 
 __all__ = ['machine_info', 'bench_planning', 'bench_training', 'run_benchmarks']

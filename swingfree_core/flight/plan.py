@@ -15,8 +15,9 @@ import numpy as np
 from ..dynamics.protocol import Dynamics
 from ..dynamics.state import ETA, STATE_DIM, P, V, load_offset
 from ..planning.arrival import ArrivalRule
-from ..planning.greedy import GreedyPlanner, rollout
+from ..planning.greedy import GreedyPlanner
 from ..planning.min_time import MinTimeReference
+from ..planning.rollout import rollout
 from ..planning.summary import TrajectorySummary
 from .geofence import Geofence, PlanningError, check_finite
 

@@ -1,35 +1,29 @@
 """Greedy trajectory generation: ``a = argmax_{a in A} psi . F(P(s, a))`` at 50 Hz.
 
 The planner chooses each action with its *planning model* (the paper model, affine in the
-action); the *executing simulator* (paper, noisy or pendulum) then steps the true state. With
-the paper model as simulator the two coincide. A trajectory stops at arrival (see
-:class:`ArrivalRule`) or after ``max_duration``.
+action); a plan is flown on an executing simulator by :func:`.rollout.rollout`.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..defaults import (
     ACTION_LIMIT_M_S2,
     ACTION_STEP_M_S2,
-    MAX_DURATION_S,
-    TAU_S,
 )
-from ..dynamics.models import PaperModel, affine_next
+from ..dynamics.models import PaperModel
 from ..dynamics.protocol import Dynamics
-from ..dynamics.state import STATE_DIM, swing_deg
 from ..errors import ConfigError
-from . import min_time_axis
+from . import min_time_axis, tracked_flight
 from .actions import ActionGrid
 from .aim import GoalAim
 from .argmax import brute_force_argmax, exact_grid_argmax
 from .argmax_scalar import exact_grid_argmax_one, quadratic_from_affine, terms_array
-from .arrival import ArrivalRule, swing_amplitude_sq
+from .arrival import swing_amplitude_sq
 from .coupled_value import CoupledValue
 from .governor import ReferenceGovernor
 from .min_time import MinTimeReference
@@ -44,7 +38,7 @@ from .swing_budget import (
 )
 from .value import PsiBatch, ValueFunction
 
-__all__ = ['GreedyPlanner', 'Rollout', 'rollout', 'FINE_GRID']
+__all__ = ['GreedyPlanner', 'FINE_GRID']
 
 FINE_GRID = ActionGrid((-ACTION_LIMIT_M_S2,) * 3, (ACTION_LIMIT_M_S2,) * 3, ACTION_STEP_M_S2)
 
@@ -175,8 +169,9 @@ class GreedyPlanner:
     def warm_up(self) -> float:
         """Compile the per-step solvers (numba; cached on disk after the first time, about
         20 s) by choosing one budgeted action from a swinging state, on a fresh planner of the
-        same value, grid and model, and build the settles' tables (and compile the minimum-time
-        approach's): a node calls this before it serves its first plan. Returns the seconds."""
+        same value, grid and model, and build the settles' tables and compile their flight
+        (and the minimum-time approach's programs): a node calls this before it serves its
+        first plan. Returns the seconds."""
         started = time.monotonic()
         value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
             else self.value
@@ -185,6 +180,7 @@ class GreedyPlanner:
         GreedyPlanner(value, self.grid, model, max_swing_deg=1.0).action_index_one(state)
         if self.settle is not None:
             self.settle_run()  # the settles' LQR tables (the minimum-time one: 1.3 s at 12 s)
+            tracked_flight.warm_up()  # a plan flies its settles compiled
             if self.settle.min_time_s > 0.0:
                 min_time_axis.warm_up()
         return time.monotonic() - started
@@ -257,143 +253,3 @@ class GreedyPlanner:
     def aimed_states(self, states: np.ndarray) -> np.ndarray:
         """States (N, 10) with the goal moved to where the planner aims (:mod:`.aim`)."""
         return self.aim.aimed(states)
-
-
-@dataclass
-class Rollout:
-    """Trajectories of a batch, time-major, padded after each one's end.
-
-    Attributes
-    ----------
-    states : (T + 1, N, 10) states relative to the goal; rows after ``steps[n]`` repeat the
-        final state
-    actions : (T, N, 3) accelerations [m/s^2]; zero after the end
-    steps : (N,) number of steps each trajectory took
-    reached : (N,) whether each arrived (by the arrival rule) within the duration
-    tau : step [s]
-    references : the minimum-time reference each trajectory started with (or None), where
-        the planner has the minimum-time approach; else empty
-    """
-
-    states: np.ndarray
-    actions: np.ndarray
-    steps: np.ndarray
-    reached: np.ndarray
-    tau: float = TAU_S
-    references: tuple = ()
-
-    @property
-    def arrival_time(self) -> np.ndarray:
-        """(N,) time of arrival [s]; NaN where the goal was not reached."""
-        return np.where(self.reached, self.steps * self.tau, np.nan)
-
-    def max_swing_deg(self) -> np.ndarray:
-        """(N,) largest swing |eta| [deg] of each trajectory up to its end."""
-        sw = swing_deg(self.states)
-        t = np.arange(len(sw))[:, None]
-        return np.max(np.where(t <= self.steps[None, :], sw, 0.0), axis=0)
-
-    def final_states(self) -> np.ndarray:
-        return self.states[self.steps, np.arange(len(self.steps))]
-
-    def trajectory(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """States (steps + 1, 10) and actions (steps, 3) of trajectory ``n``, unpadded."""
-        k = int(self.steps[n])
-        return self.states[:k + 1, n], self.actions[:k, n]
-
-
-def rollout(planner: GreedyPlanner, simulator: Dynamics, starts: np.ndarray,
-            max_duration: float = MAX_DURATION_S, arrival: ArrivalRule = ArrivalRule()
-            ) -> Rollout:
-    """Fly the greedy policy from each start (N, 10) until arrival or ``max_duration`` [s].
-
-    A trajectory that starts inside the arrival rule has zero steps.
-    """
-    starts = np.atleast_2d(np.asarray(starts, float))
-    single = planner.method == 'exact' and not planner.batched and \
-        hasattr(planner.model, 'affine_one')
-    if single and (len(starts) == 1 or planner.settle is not None):
-        # The settle keeps per-trajectory state (its clock): one start at a time.
-        return _stack([_rollout_one(planner, simulator, s, max_duration, arrival)
-                       for s in starts])
-    if planner.settle is not None:
-        raise ConfigError('the terminal settle plans one trajectory at a time: it needs the '
-                          "'exact' method, one value function and an affine planning model")
-    n = len(starts)
-    tau = simulator.tau
-    max_steps = int(round(max_duration / tau))
-    states = np.empty((max_steps + 1, n, STATE_DIM))
-    actions = np.zeros((max_steps, n, 3))
-    states[0] = starts
-    active = ~arrival.arrived(starts)
-    steps = np.zeros(n, dtype=np.int64)
-    current = starts.copy()
-    for k in range(max_steps):
-        if not active.any():
-            states[k + 1:] = current
-            break
-        idx = np.flatnonzero(active)
-        a = planner.actions(current[idx], rows=idx)
-        current[idx] = simulator.step(current[idx], a)
-        actions[k, idx] = a
-        steps[idx] += 1
-        states[k + 1] = current
-        active[idx] = ~arrival.arrived(current[idx])
-    reached = arrival.arrived(current)
-    return Rollout(states=states, actions=actions, steps=steps, reached=reached, tau=tau)
-
-
-def _rollout_one(planner: GreedyPlanner, simulator: Dynamics, start: np.ndarray,
-                 max_duration: float, arrival: ArrivalRule) -> Rollout:
-    """:func:`rollout` for one start, by the one-state solvers (same actions, far less overhead).
-
-    When the simulator is the planning model itself, the next state is the ``c + B a`` the
-    planner has already computed; any other simulator is stepped as usual.
-    """
-    tau = simulator.tau
-    max_steps = int(round(max_duration / tau))
-    same_model = type(simulator) is type(planner.model) and \
-        simulator.load == planner.model.load and simulator.tau == planner.model.tau
-    state = [float(x) for x in start]
-    states: list[list[float]] = [state]
-    actions: list[list[float]] = []
-    reached = arrival.arrived_one(state)
-    settles = planner.settle_run()
-    while not reached and len(actions) < max_steps:
-        k = None if settles is None else settles.step(state, len(actions))
-        if settles is not None and k is not None:
-            action = settles.action(k, state)
-            if same_model:
-                c, B = planner.model.affine_one(state)  # type: ignore[attr-defined]
-            may_arrive = k == settles.last_step  # a settle counts arrival at its end
-        else:
-            idx, c, B = planner._choose_one(state)
-            action, may_arrive = planner.grid.values(idx), True
-        if same_model:
-            state = affine_next(c, B, action).tolist()
-        else:
-            state = simulator.step(np.array(state), action).tolist()
-        reached = may_arrive and arrival.arrived_one(state)
-        states.append(state)
-        actions.append(action.tolist())
-    k = len(actions)
-    all_states = np.empty((max_steps + 1, 1, STATE_DIM))
-    all_states[:k + 1, 0] = states
-    all_states[k + 1:, 0] = states[-1]
-    all_actions = np.zeros((max_steps, 1, 3))
-    all_actions[:k, 0] = np.reshape(actions, (k, 3))
-    return Rollout(states=all_states, actions=all_actions, steps=np.array([k]),
-                   reached=np.array([reached]), tau=tau,
-                   references=() if settles is None else (settles.started_reference,))
-
-
-def _stack(rollouts: list[Rollout]) -> Rollout:
-    """One :class:`Rollout` of the single-trajectory rollouts side by side."""
-    if len(rollouts) == 1:
-        return rollouts[0]
-    return Rollout(states=np.concatenate([r.states for r in rollouts], axis=1),
-                   actions=np.concatenate([r.actions for r in rollouts], axis=1),
-                   steps=np.concatenate([r.steps for r in rollouts]),
-                   reached=np.concatenate([r.reached for r in rollouts]),
-                   tau=rollouts[0].tau,
-                   references=sum((r.references for r in rollouts), ()))

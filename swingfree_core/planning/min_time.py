@@ -45,12 +45,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..defaults import ACTION_LIMIT_M_S2
-from ..dynamics.models import affine_next
 from ..dynamics.protocol import Dynamics
 from .arrival import swing_amplitude_sq_one
 from .min_time_axis import KNOT_STEPS, AxisProgram
 from .min_time_search import AXES, GUESS_HALF_PERIODS, RelaxationExcess, guess_steps, least_steps
 from .settle import linearize
+from .tracked_flight import compiled_kind, fly_tracked
 
 __all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
            'flown_peak', 'axis_split', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
@@ -254,19 +254,15 @@ def flown_peak(reference: MinTimeReference, model: Dynamics, gains: np.ndarray, 
                limit: float = ACTION_LIMIT_M_S2) -> float:
     """The largest swing amplitude [rad] when ``model`` flies ``reference`` from ``state``,
     tracked by ``gains``, with the actions clipped to ``limit`` [m/s^2]."""
+    x = np.asarray(state, float)
+    if compiled_kind(model) is not None:  # the planning models: one compiled loop
+        return fly_tracked(model, x, reference.actions, reference.states, gains,
+                           len(gains) - reference.steps, 0, reference.steps, limit)[2]
     load = model.load
     omega2 = load.gravity / load.cable_length
-    x = np.asarray(state, float)
-    # An affine model's compiled step for one state (as the single-trajectory rollout takes
-    # it) costs a fifth of its numpy step: this loop was about a sixth of a plan's cost.
-    affine = getattr(model, 'affine_one', None) if model.is_affine else None
     peak = 0.0
     for j in range(reference.steps):
         a = np.clip(tracking_action(reference, gains, j, x), -limit, limit)
-        if affine is None:
-            x = model.step(x, a)
-        else:
-            c, B = affine(x)
-            x = affine_next(c, B, a)
+        x = model.step(x, a)
         peak = max(peak, swing_amplitude_sq_one(x[6:10], omega2))
     return math.sqrt(peak)

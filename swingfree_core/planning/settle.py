@@ -35,8 +35,8 @@ from ..dynamics.models import PaperModel
 from ..errors import ConfigError
 
 __all__ = ['DPCost', 'SETTLE_COST', 'EXTENSION_S', 'ACTION_SHARE', 'RESTART_SWING_SHARE',
-           'SettleResponse', 'TerminalSettle', 'check_settle', 'linearize', 'lqr_gains',
-           'settle_action']
+           'KNOCK_SLACK_DEG', 'SettleResponse', 'TerminalSettle', 'check_settle', 'linearize',
+           'lqr_gains', 'settle_action']
 
 
 @dataclass(frozen=True)
@@ -120,6 +120,10 @@ ACTION_SHARE = 0.8
 #: with every duration to choose from one nearly always fits, and the load kept swinging at
 #: 10-12 deg (``bench/coupled_closed_loop.py``, ``docs/method.md``).
 RESTART_SWING_SHARE = 0.3
+#: How far beyond the swing cap [deg] the predicted rest of a settle (or a minimum-time
+#: reference) may swing before a knock ends it: off the planning model the prediction
+#: drifts a little (:meth:`TerminalSettle.continues`).
+KNOCK_SLACK_DEG = 1.0
 
 
 @dataclass(frozen=True)
@@ -270,17 +274,17 @@ class TerminalSettle:
     def continues(self, state, k: int, response: SettleResponse,
                   max_swing_deg: float = 0.0) -> bool:
         """Whether the settle goes on at step ``k`` of ``response`` from ``state``: the rest
-        of it, as predicted from there, swings at most 1 deg beyond the swing cap. Off the
-        planning model the prediction drifts a little, hence the margin; a knock breaks it,
-        and the greedy law takes over again (under the budget) until the state is near once
-        more.
+        of it, as predicted from there, swings at most :data:`KNOCK_SLACK_DEG` beyond the
+        swing cap. Off the planning model the prediction drifts a little, hence the margin;
+        a knock breaks it, and the greedy law takes over again (under the budget) until the
+        state is near once more.
 
         The actions are not checked here: near the settle's end its gains are large, so a
         small tracking error (the MuJoCo plant's cascade) predicts large actions, and
         ending the settle on that made it restart over and over (5 deg of residual swing).
         """
         return response.swing_peak(state, k) <= math.radians(
-            self.swing_cap_deg(max_swing_deg) + 1.0)
+            self.swing_cap_deg(max_swing_deg) + KNOCK_SLACK_DEG)
 
 
 @numba.njit(cache=True)

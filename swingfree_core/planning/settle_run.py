@@ -1,5 +1,5 @@
 """The settles of one flight: when the LQR settle or the minimum-time approach flies, and
-when the greedy law does. Plans (:func:`.greedy.rollout`) and the closed loop
+when the greedy law does. Plans (:func:`.rollout.rollout`) and the closed loop
 (:mod:`..flight.closed_loop`) share it.
 """
 
@@ -15,11 +15,13 @@ from .arrival import swing_amplitude_sq_one
 from .min_time import Linearization, MinTimeReference, min_time_reference, tracking_action
 from .settle import (
     ACTION_SHARE,
+    KNOCK_SLACK_DEG,
     RESTART_SWING_SHARE,
     SettleResponse,
     TerminalSettle,
     settle_action,
 )
+from .tracked_flight import compiled_kind, fly_tracked
 
 __all__ = ['SettleRun', 'forget_planned', 'MAX_KNOCKS']
 
@@ -140,6 +142,34 @@ class SettleRun:
         return np.clip(tracking_action(self.reference, self._active.gains, k - self._first,
                                        state), -ACTION_LIMIT_M_S2, ACTION_LIMIT_M_S2)
 
+    def fly(self, state, k: int, model: Dynamics, steps: int
+            ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Fly the settle under way (or reference) on ``model`` from ``state`` (10,) at its
+        step ``k``, the one :meth:`step` has just given, in one compiled loop
+        (:mod:`.tracked_flight`): at most ``steps`` steps, and no further than the step
+        before its last (where a plan checks arrival) or the first a knock would end. The
+        states after each step flown (m >= 1, 10) and their actions (m, 3), as stepping
+        :meth:`step` and :meth:`action` would fly them; None where ``model`` has no compiled
+        step or only the last step is left (step in Python then)."""
+        if compiled_kind(model) is None or k >= self.last_step or steps <= 0:
+            return None
+        j0 = k - self._first
+        length = self.last_step - self._first + 1  # the steps of the settle under way
+        if self.reference is None:  # an LQR settle tracks rest at the goal
+            actions, states = np.zeros((length, 3)), np.zeros((length + 1, 10))
+            swings, peaks = np.zeros((length + 1, 4)), np.zeros(length + 1)
+        else:
+            actions, states = self.reference.actions, self.reference.states
+            swings, peaks = self.reference.swings, self.reference.tail_peaks
+        active = self._active
+        knock = (swings, peaks, active.swing_tail_columns, active.tail_rows,
+                 active.tail_offsets,
+                 math.radians(self.settle.swing_cap_deg(self.max_swing_deg)))
+        flown, flown_actions, _ = fly_tracked(
+            model, state, actions, states, active.gains, self._first, j0,
+            min(length - 1, j0 + steps), ACTION_LIMIT_M_S2, knock)
+        return flown, flown_actions
+
     def _start_min_time(self, state) -> int | None:
         """At the flight's first step, start a minimum-time reference where one exists:
         its first step of its response, or None."""
@@ -172,7 +202,7 @@ class SettleRun:
             return self.settle.continues(state, k, self._active, self.max_swing_deg)
         j = k - self._first
         deviation = np.asarray(state, float) - self.reference.states[j]
-        limit = math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + 1.0)
+        limit = math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + KNOCK_SLACK_DEG)
         # A bound first (the triangle inequality): tracked as planned, the deviation is
         # small and the bound decides; the prediction itself costs the rest of the steps.
         bound = self.reference.tail_peaks[j] + float(
