@@ -77,8 +77,10 @@ def _plot(path: Path, rows: list[dict], simulator: str, start_sets) -> None:
         ax.set_ylabel('max swing [deg]')
         ax.grid(True, alpha=0.3)
     order = [m for m in MARKERS if m in handles]
-    axes[0].legend([handles[m] for m in order], order, fontsize=8)
-    _save(fig, path)
+    # Below the panels: inside the first one it covered its curves.
+    fig.legend([handles[m] for m in order], order, loc='lower center', fontsize=8,
+               ncol=min(len(order), 5), frameon=False)
+    _save(fig, path, rect=(0.0, 0.12, 1.0, 1.0))
 
 
 def front_report(paper_psi, coupled_psi, start_sets, simulators, out: Path, seed: int = 0,
