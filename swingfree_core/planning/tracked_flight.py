@@ -50,9 +50,9 @@ def fly_tracked(model, state, reference_actions: np.ndarray, reference_states: n
     tracked by ``gains[first + j]``.
 
     ``knock``: None (fly every step), or ``(swings, tail_peaks, swing_tail_columns,
-    tail_rows, tail_offsets, cap_rad)`` of the reference and the response (:class:`.
-    min_time.MinTimeReference`, :class:`.settle.SettleResponse`): before each step after
-    ``j0`` the knock check, and the flight stops before the first step it fails.
+    tail_rows, tail_offsets, cap_rad)`` of the reference and the response
+    (:class:`.min_time.MinTimeReference`, :class:`.settle.SettleResponse`): before each
+    step after ``j0`` the knock check, and the flight stops before the first step it fails.
 
     Returns the states after each step flown (m, 10), their actions (m, 3) and the largest
     swing amplitude [rad] among those states.
