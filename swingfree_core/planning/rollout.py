@@ -1,8 +1,9 @@
-"""Flying a greedy plan: one trajectory a start, until arrival or the longest duration, on
-an executing simulator (paper, noisy or pendulum) that steps the true state while the
-planner chooses each action with its planning model (:class:`.greedy.GreedyPlanner`).
-With the planning model as simulator the two coincide, and a settle or minimum-time
-reference is flown in one compiled loop (:mod:`.tracked_flight`).
+"""Flying greedy plans: from each start until arrival or the longest duration, on an
+executing simulator (paper, noisy or pendulum) that steps the true state while the planner
+chooses each action with its planning model (:class:`.greedy.GreedyPlanner`). A planner
+with a settle flies one start at a time; without, a batch steps together. With the
+planning model as simulator the two coincide, and a settle or minimum-time reference is
+flown in one compiled loop (:mod:`.tracked_flight`).
 
 States relative to the goal (:mod:`..dynamics.state`); metres, seconds, radians.
 """
