@@ -4,7 +4,7 @@
 # planner_coupled.yaml. For a vehicle that tracks its setpoints closely: on a plant whose
 # attitude loop lags (the MuJoCo quadrotor) it arrives later than planner_coupled.yaml
 # (docs/results.md). The node builds the tracking LQR's table at start-up (about 1.3 s,
-# 101 MB), and each plan solves its cone programs (up to 0.08 s on a 2-core AMD EPYC), so a
+# 101 MB), and each plan solves its cone programs (up to 0.07 s on a 2-core AMD EPYC), so a
 # new plan takes over replan_lead = 0.3 s after its request, to cover that in flight.
 # Everything else as in planner.yaml, whose defaults are the paper's planner.
 #   ros2 run swingfree_ros planner_node --ros-args --params-file params/planner_min_time.yaml

@@ -19,7 +19,9 @@ from swingfree_core.flight.plan import Setpoint
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.min_time import (
+    FIRST_MARGIN,
     REFERENCE_TRIES,
+    RESHARE_AIM,
     SLACK_STEPS,
     AxisProgram,
     Linearization,
@@ -194,6 +196,38 @@ def test_flown_on_the_planning_model_the_budget_holds(planning_model, start, swi
     state, ref, gains, _ = reference_for(start, swing, velocity, 10.0, model)
     assert ref is not None
     assert math.degrees(flown_peak(ref, model, gains, state)) <= 10.0
+
+
+@pytest.mark.parametrize('planning_model, start, broken', [
+    ('paper', (-20, -20, 15), True), ('paper', (0.4, 13.5, -10.7), True),
+    ('paper', (-12, 9, 3), True), ('pendulum', (-14.2, 7.6, 1.1), True),
+    ('pendulum', (0.4, 13.5, -10.7), False), ('paper', (15, -3, 0), False)])
+def test_a_flight_beyond_the_budget_is_solved_again_at_its_length(planning_model, start,
+                                                                   broken):
+    """Under 15 deg the first share's flight breaks the budget on the planning model from
+    some far starts (0.02-0.22%): the reference keeps the first plan's length, for a share
+    smaller in proportion, and then holds the budget with no more than 0.2% to spare."""
+    model = make_planning_model(planning_model)
+    gains = TerminalSettle(1.2, min_time_s=12.0).min_time_response(model).gains
+    lin, budget = Linearization.of(model), math.radians(15.0)
+    state = make_state(start)
+    split = axis_split(state, FIRST_MARGIN * budget, OMEGA)
+    _, first = _plan(lin, state, split, len(gains), LIMIT, OMEGA, model.tau)
+    first_flown = flown_peak(first, model, gains, state)
+    assert (first_flown > budget) == broken
+    ref = min_time_reference(state, budget, model, lin, gains, LIMIT)
+    assert ref.steps == first.steps
+    flown = flown_peak(ref, model, gains, state)
+    assert flown <= budget
+    if broken:
+        assert ref.planned_swing < first.planned_swing
+        assert ref.planned_swing == pytest.approx(
+            first.planned_swing * RESHARE_AIM * budget / first_flown, rel=1e-9)
+        assert flown >= 0.998 * budget
+        assert np.max(np.abs(ref.actions)) <= LIMIT + 1e-6
+        np.testing.assert_allclose(ref.states[-1], 0.0, atol=1e-6)
+    else:
+        assert ref.planned_swing == first.planned_swing
 
 
 @pytest.mark.parametrize('start', [(-2, -2, 1), (2.5, -1.0, -0.5), (0.0, 3.0, 1.0)])

@@ -30,8 +30,9 @@ steps of these (``docs/benchmarks.md``).
 It is flown as a reference: ``a_k = u_k - K_k (x_k - x_ref_k)``, with the gains of the
 settle's LQR for the same time to go, so what the linearization misses (the pendulum's
 nonlinearity, the grid of time) is fed back. Before it is accepted it is flown once on the
-planning model itself; if the budget does not hold there it is planned again with a
-smaller share of the budget.
+planning model itself; if the budget does not hold there it is solved again at its own
+length for a share of the budget smaller in proportion, and if that does not hold either,
+planned again (a search) for a smaller share.
 
 States relative to the goal (:mod:`..dynamics.state`); metres, seconds, radians.
 """
@@ -53,13 +54,20 @@ from .settle import linearize
 from .tracked_flight import compiled_kind, fly_tracked
 
 __all__ = ['MinTimeReference', 'Linearization', 'min_time_reference', 'tracking_action',
-           'flown_peak', 'axis_split', 'FIRST_MARGIN', 'MARGIN_TRIES', 'AXES']
+           'flown_peak', 'axis_split', 'FIRST_MARGIN', 'MARGIN_TRIES', 'RESHARE_AIM', 'AXES']
 
 #: The share of the budget a reference is first planned for. Where the planning model, flown
-#: along it, swings beyond the budget (the linearization misses a little), it is planned
-#: again for a share smaller in proportion, at most :data:`MARGIN_TRIES` times in all.
+#: along it, swings beyond the budget (the linearization misses a little), it is solved
+#: again at its length (:data:`RESHARE_AIM`), and where that fails planned again for a share
+#: smaller in proportion, at most :data:`MARGIN_TRIES` times in all.
 FIRST_MARGIN = 0.99
 MARGIN_TRIES = 4
+#: Where a reference's flight breaks the budget, it is first solved again at its own length
+#: for its share times ``RESHARE_AIM * budget / flown swing``: the flight then swings about
+#: this share of the budget. From (-20,-20,15) under 15 deg on the paper model the flight
+#: swung 0.22% beyond; solved so it swings 0.999 of the budget in 366 steps, where planning
+#: again for a smaller share took a whole search and flew 369 (``docs/benchmarks.md``).
+RESHARE_AIM = 0.999
 #: What each axis' budget share must leave above its own swing at the start (the cone is
 #: asked of every step from the first on).
 _START_SHARE = 1.05
@@ -166,16 +174,35 @@ class Linearization:
         return cls(A, A_up - A, B)
 
 
-def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
-          longest: int, limit: float, omega: float, tau: float, lo: int = 0,
-          knot_steps: int = KNOT_STEPS) -> tuple[int, MinTimeReference] | None:
-    """The least feasible number of steps above ``lo`` and the reference :data:`SLACK_STEPS`
-    longer (or at the least, where that is beyond ``longest`` or not feasible)."""
+def _axes(lin: Linearization, state: np.ndarray, split: tuple[float, float], limit: float,
+          omega: float, knot_steps: int) -> list[AxisProgram]:
+    """The programs of the axes :data:`AXES` from ``state`` under the budget's shares
+    ``split`` [rad] (z has none)."""
     axes = []
     for (idx, u), amplitude in zip(AXES, (*split, None)):
         sel = np.ix_(list(idx), list(idx))
         axes.append(AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u], state[list(idx)],
                                 amplitude, limit, omega, knot_steps))
+    return axes
+
+
+def _reference(solutions: list, steps: int, omega: float, split: tuple[float, float]
+               ) -> MinTimeReference:
+    """The reference of the axes' solutions (:func:`_solve_all`) of ``steps`` steps."""
+    actions = np.zeros((steps, 3))
+    states = np.zeros((steps + 1, 10))
+    for (idx, u), (a, x) in zip(AXES, solutions):
+        actions[:, u] = a
+        states[:, list(idx)] = x
+    return MinTimeReference.of(actions, states, omega, math.hypot(*split))
+
+
+def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
+          longest: int, limit: float, omega: float, tau: float, lo: int = 0,
+          knot_steps: int = KNOT_STEPS) -> tuple[int, MinTimeReference] | None:
+    """The least feasible number of steps above ``lo`` and the reference :data:`SLACK_STEPS`
+    longer (or at the least, where that is beyond ``longest`` or not feasible)."""
+    axes = _axes(lin, state, split, limit, omega, knot_steps)
     guess = guess_steps(state, split, tau, omega, limit) if lo == 0 else lo + 1
     least = least_steps(RelaxationExcess(axes), longest, lo, guess,
                          GUESS_HALF_PERIODS * math.pi / omega / tau)
@@ -188,12 +215,7 @@ def _plan(lin: Linearization, state: np.ndarray, split: tuple[float, float],
             break
     else:
         return None
-    actions = np.zeros((steps, 3))
-    states = np.zeros((steps + 1, 10))
-    for (idx, u), (a, x) in zip((AXES[0], AXES[1], AXES[2]), solutions):
-        actions[:, u] = a
-        states[:, list(idx)] = x
-    return least, MinTimeReference.of(actions, states, omega, math.hypot(*split))
+    return least, _reference(solutions, steps, omega, split)
 
 
 def _decoupled(lin: Linearization) -> bool:
@@ -237,7 +259,17 @@ def min_time_reference(state, swing_rad: float, model: Dynamics, lin: Linearizat
         flown = flown_peak(reference, model, gains, x0)
         if flown <= swing_rad:
             return reference
-        # The flown swing grows about in proportion to the planned one.
+        # The flown swing grows about in proportion to the planned one: first the same
+        # length for a share that small (its slack steps leave room), one whole program
+        # instead of a search, and a shorter flight than the least of that share plus slack.
+        split = axis_split(x0, margin * swing_rad * RESHARE_AIM * swing_rad / flown, omega)
+        if split is not None:
+            solutions = _solve_all(_axes(lin, x0, split, limit, omega, knot_steps),
+                                   reference.steps)
+            if solutions is not None:
+                reshared = _reference(solutions, reference.steps, omega, split)
+                if flown_peak(reshared, model, gains, x0) <= swing_rad:
+                    return reshared
         margin *= min(FIRST_MARGIN * swing_rad / flown, 0.98)
     return None
 
