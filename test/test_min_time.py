@@ -41,6 +41,7 @@ from swingfree_core.planning.min_time_search import (
 from swingfree_core.planning.psi_file import load_psi_file
 from swingfree_core.planning.rollout import rollout
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
+from swingfree_core.planning.tracked_flight import knocked
 from swingfree_core.resources import params_dir
 
 COUPLED = load_psi_file(params_dir() / 'psi_coupled.yaml')
@@ -310,7 +311,11 @@ def test_the_knock_checks_bound_is_never_below_its_prediction(model):
             bound = ref.tail_peaks[j] + response.swing_tail_columns[k] @ np.abs(deviation)
             peak = ref.peak_after(j, response.swing_tails[k] @ deviation)
             assert bound >= peak * (1.0 - 1e-12), (j, size, bound, peak)
-            decided.append(bound < math.radians(8.0 + 1.0))  # the check's limit
+            limit = math.radians(8.0 + 1.0)  # the check's limit
+            decided.append(bound < limit)
+            # The check itself (compiled, a bound first) decides as the prediction does.
+            assert knocked(ref.states[j] + deviation, j, k, ref.states, ref.swings,
+                           ref.tail_peaks, response, math.radians(8.0)) == (peak > limit)
     assert any(decided) and not all(decided)  # both: the bound decides, or the prediction
     assert ref.tail_peaks[-1] == 0.0
     assert ref.tail_peaks[0] == pytest.approx(np.max(np.linalg.norm(ref.swings[1:], axis=1)))

@@ -15,13 +15,12 @@ from .arrival import swing_amplitude_sq_one
 from .min_time import Linearization, MinTimeReference, min_time_reference, tracking_action
 from .settle import (
     ACTION_SHARE,
-    KNOCK_SLACK_DEG,
     RESTART_SWING_SHARE,
     SettleResponse,
     TerminalSettle,
     settle_action,
 )
-from .tracked_flight import compiled_kind, fly_tracked
+from .tracked_flight import compiled_kind, fly_tracked, knocked
 
 __all__ = ['SettleRun', 'forget_planned', 'MAX_KNOCKS']
 
@@ -161,12 +160,9 @@ class SettleRun:
         else:
             actions, states = self.reference.actions, self.reference.states
             swings, peaks = self.reference.swings, self.reference.tail_peaks
-        active = self._active
-        knock = (swings, peaks, active.swing_tail_columns, active.tail_rows,
-                 active.tail_offsets,
-                 math.radians(self.settle.swing_cap_deg(self.max_swing_deg)))
+        knock = (swings, peaks, self._active, self._cap_rad())
         flown, flown_actions, _ = fly_tracked(
-            model, state, actions, states, active.gains, self._first, j0,
+            model, state, actions, states, self._active.gains, self._first, j0,
             min(length - 1, j0 + steps), ACTION_LIMIT_M_S2, knock)
         return flown, flown_actions
 
@@ -179,7 +175,7 @@ class SettleRun:
         model, response = self._min_time
         reference = self._given
         if reference is None and self._solve:
-            cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
+            cap = self._cap_rad()
             key = (tuple(float(x) for x in state), cap, getattr(model, 'name', ''),
                    getattr(model, 'load', None), model.tau, len(response.gains))
             if key not in _PLANNED:
@@ -200,20 +196,18 @@ class SettleRun:
     def _continues(self, state, k: int) -> bool:
         if self.reference is None:
             return self.settle.continues(state, k, self._active, self.max_swing_deg)
-        j = k - self._first
-        deviation = np.asarray(state, float) - self.reference.states[j]
-        limit = math.radians(self.settle.swing_cap_deg(self.max_swing_deg) + KNOCK_SLACK_DEG)
-        # A bound first (the triangle inequality): tracked as planned, the deviation is
-        # small and the bound decides; the prediction itself costs the rest of the steps.
-        bound = self.reference.tail_peaks[j] + float(
-            self._active.swing_tail_columns[k] @ np.abs(deviation))
-        if bound < limit * (1.0 - 1e-12):
-            return True
-        return self.reference.peak_after(j, self._active.swing_tails[k] @ deviation) <= limit
+        # The compiled flight's own check (a bound first, the prediction where it does not
+        # decide), so a tick and a plan end a reference at the same step.
+        ref = self.reference
+        return not knocked(state, k - self._first, k, ref.states, ref.swings, ref.tail_peaks,
+                           self._active, self._cap_rad())
+
+    def _cap_rad(self) -> float:
+        """The swing cap [rad]: the budget, or the settle's own swing where there is none."""
+        return math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
 
     def _damped(self, state) -> bool:
         """Whether the swing amplitude of ``state`` is within :data:`RESTART_SWING_SHARE` of
         the swing cap."""
-        cap = math.radians(self.settle.swing_cap_deg(self.max_swing_deg))
         return swing_amplitude_sq_one(state[6:10], self.response.omega2) <= (
-            RESTART_SWING_SHARE * cap) ** 2
+            RESTART_SWING_SHARE * self._cap_rad()) ** 2

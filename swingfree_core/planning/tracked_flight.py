@@ -29,9 +29,9 @@ from ..dynamics.models import PaperModel
 from ..dynamics.models import _affine as _paper_affine
 from ..dynamics.planning_models import PendulumStepModel
 from ..dynamics.planning_models import _affine as _pendulum_step_affine
-from .settle import KNOCK_SLACK_DEG
+from .settle import KNOCK_SLACK_DEG, SettleResponse
 
-__all__ = ['compiled_kind', 'fly_tracked', 'warm_up']
+__all__ = ['compiled_kind', 'fly_tracked', 'knocked', 'warm_up']
 
 _KINDS = {PaperModel: 0, PendulumStepModel: 1}
 
@@ -49,10 +49,10 @@ def fly_tracked(model, state, reference_actions: np.ndarray, reference_states: n
     :func:`compiled_kind`), each action clipped to ``limit`` [m/s^2]; reference step ``j`` is
     tracked by ``gains[first + j]``.
 
-    ``knock``: None (fly every step), or ``(swings, tail_peaks, swing_tail_columns,
-    tail_rows, tail_offsets, cap_rad)`` of the reference and the response
-    (:class:`.min_time.MinTimeReference`, :class:`.settle.SettleResponse`): before each
-    step after ``j0`` the knock check, and the flight stops before the first step it fails.
+    ``knock``: None (fly every step), or ``(swings, tail_peaks, response, cap_rad)`` of the
+    reference (:class:`.min_time.MinTimeReference`) and its
+    :class:`~.settle.SettleResponse`: before each step after ``j0`` the knock check
+    (:func:`knocked`), and the flight stops before the first step it fails.
 
     Returns the states after each step flown (m, 10), their actions (m, 3) and the largest
     swing amplitude [rad] among those states.
@@ -67,13 +67,27 @@ def fly_tracked(model, state, reference_actions: np.ndarray, reference_states: n
         empty3, empty2 = np.zeros((1, 1, 1)), np.zeros((1, 1))
         args = (np.zeros((1, 4)), np.zeros(1), empty2, empty3, np.zeros(1, np.int64), -1.0)
     else:
-        swings, peaks, columns, rows, offsets, cap = knock
-        limit_rad = cap + math.radians(KNOCK_SLACK_DEG)
-        args = (swings, peaks, columns, rows, offsets.astype(np.int64), limit_rad)
+        swings, peaks, response, cap = knock
+        args = (swings, peaks, response.swing_tail_columns, response.tail_rows,
+                np.asarray(response.tail_offsets, np.int64),
+                cap + math.radians(KNOCK_SLACK_DEG))
     states, actions, peak_sq = _fly(kind, model.tau, load.cable_length, load.gravity, omega2,
                                     x0, reference_actions, reference_states, gains, first,
                                     j0, end, limit, *args)
     return states, actions, math.sqrt(peak_sq)
+
+
+def knocked(state, j: int, k: int, reference_states: np.ndarray, swings: np.ndarray,
+            tail_peaks: np.ndarray, response: SettleResponse, cap_rad: float) -> bool:
+    """Whether a knock ends the flight at reference step ``j`` (response step ``k``) from
+    ``state`` (10,): the rest of it, the reference's own swing ``swings`` plus the LQR's
+    linear answer to the deviation, swings more than :data:`.settle.KNOCK_SLACK_DEG` beyond
+    the cap ``cap_rad`` [rad] (``tail_peaks``: the reference's largest swing after each
+    step, :attr:`.min_time.MinTimeReference.tail_peaks`)."""
+    return bool(_knocked(np.asarray(state, float), j, k, reference_states, swings,
+                         tail_peaks, response.swing_tail_columns, response.tail_rows,
+                         np.asarray(response.tail_offsets, np.int64),
+                         cap_rad + math.radians(KNOCK_SLACK_DEG)))
 
 
 def warm_up() -> None:
