@@ -151,6 +151,7 @@ class _Program:
         n = self.n = len(axis.x0)
         layout = _layout(steps, n, axis.knot_steps)
         self.knots, self.T, self.P = layout.knots, layout.T, layout.P
+        self.P_least = layout.P_least
         self.nx, self.nu = layout.nx, layout.nu
         self.x_cols, self.u_cols, self.known = layout.x_cols, layout.u_cols, layout.known
         knots, blocks = self.knots, len(self.knots) - 1
@@ -238,8 +239,7 @@ class _Program:
         M, b, cones = self._problem(asked, free_amplitude=True)
         q = np.zeros(M.shape[1])
         q[-1] = 1.0
-        P = sp.block_diag([_TIE_BREAK * self.P, sp.csc_matrix((1, 1))], format='csc')
-        solution = _solved(P, q, M, b, cones)
+        solution = _solved(self.P_least, q, M, b, cones)
         return math.inf if solution is None else float(solution.x[-1])
 
 
@@ -265,6 +265,7 @@ class _Layout:
     known: np.ndarray  # per step, whether its block starts at x0 (no state columns)
     T: sp.csr_matrix  # knot actions to every step's action
     P: sp.csc_matrix  # the objective's upper triangle
+    P_least: sp.csc_matrix  # the least-amplitude program's: P as a tie-break, then a zero
 
 
 @functools.lru_cache(maxsize=1024)
@@ -288,9 +289,11 @@ def _layout(steps: int, n: int, knot_steps: int) -> _Layout:
     T = interpolation(knots)
     P = sp.triu(sp.block_diag([sp.csc_matrix((nx, nx)), T.T @ fine @ T])).tocsc()
     known = block == 0
-    for array in (knots, x_cols, u_cols, known, T.data, P.data):
+    # The amplitude is the least-amplitude program's last variable; its objective is linear.
+    P_least = sp.block_diag([_TIE_BREAK * P, sp.csc_matrix((1, 1))], format='csc')
+    for array in (knots, x_cols, u_cols, known, T.data, P.data, P_least.data):
         array.flags.writeable = False
-    return _Layout(knots, nx, nu, x_cols, u_cols, known, T, P)
+    return _Layout(knots, nx, nu, x_cols, u_cols, known, T, P, P_least)
 
 
 def warm_up() -> None:
