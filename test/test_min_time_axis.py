@@ -154,3 +154,38 @@ def test_a_mirror_image_is_recognized_and_its_solution_is_the_negation():
     np.testing.assert_array_equal(flights[1][0], -flights[0][0])
     np.testing.assert_allclose(flights[1][0], direct[0], atol=1e-4)
     assert not np.allclose(direct[0], a_m, atol=1e-3)
+
+
+@pytest.mark.parametrize('x_start, y_start, amplitude_deg, steps, fewer', [
+    ((-4.6,), (-4.9,), 6.0, 283, True), ((-2.0, 0.3), (-1.6, -0.2), 8.0, 160, False),
+    ((-20.0,), (-17.0,), 10.0, 420, True), ((3.0,), (-2.5, 0.4), 5.0, 220, False)])
+def test_asking_another_axis_binding_blocks_first_gives_the_same_flight(
+        x_start, y_start, amplitude_deg, steps, fewer, monkeypatch):
+    """y's cut rounds may start from the blocks where x binds: the same least-effort flight
+    (asking more of the bound where it holds changes nothing), in fewer solves where y binds
+    where x does; and blocks where y does not bind change nothing either."""
+    x, y = axis(x_start, amplitude_deg), axis(y_start, amplitude_deg, which=1)
+    _, x_states = x.solve(steps)
+    binding = x.binding_steps(x_states)
+    assert len(binding) > 0
+    assert np.all(amplitude(x_states[1:][binding]) >= math.radians(amplitude_deg) * 0.999)
+    solves = []
+    original = _Program.solve
+    monkeypatch.setattr(_Program, 'solve', lambda self, asked: solves.append(len(asked))
+                        or original(self, asked))
+    plain = y.solve(steps)
+    plain_solves = len(solves)
+    solves.clear()
+    seeded = y.solve(steps, also=binding)
+    assert plain is not None and seeded is not None
+    np.testing.assert_allclose(seeded[0], plain[0], atol=1e-3)  # the solver's tolerance
+    assert np.max(amplitude(seeded[1][1:])) <= math.radians(amplitude_deg) * (1 + 1e-5)
+    assert len(solves) < plain_solves if fewer else len(solves) <= plain_solves
+    # Steps far from any binding stretch (the last ones, at rest) change nothing.
+    idle = y.solve(steps, also=np.arange(steps - 3, steps))
+    np.testing.assert_allclose(idle[0], plain[0], atol=1e-3)
+
+
+def test_an_axis_without_a_bound_has_no_binding_steps():
+    z = axis((1.0,), None, which=2)
+    assert len(z.binding_steps(z.solve(150)[1])) == 0

@@ -147,8 +147,10 @@ def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) ->
     if x is None:
         return None
     mirror = x_axis.mirror_of(y_axis)
-    y = y_axis.solve(steps, z[0], knots_only) if mirror is None \
-        else (mirror * x[0], mirror * x[1])
+    # y's cut rounds start from the blocks where x binds: one round instead of three off
+    # the diagonal (4.6,4.9,4.8) under 6 deg.
+    y = y_axis.solve(steps, z[0], knots_only, also=x_axis.binding_steps(x[1])) \
+        if mirror is None else (mirror * x[0], mirror * x[1])
     return None if y is None else [x, y, z]
 
 

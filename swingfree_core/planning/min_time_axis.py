@@ -47,6 +47,9 @@ JERK_WEIGHT = 100.0
 #: every step; and by how much [1] it may be broken (the solver's own tolerance).
 _CUT_ROUNDS = 6
 _CUT_TOLERANCE = 1e-5
+#: How close to its bound [1] an axis' amplitude is where it binds (the steps the other
+#: horizontal axis asks from its first solve: their active stretches mostly coincide).
+_BINDING = 1e-3
 #: The weight of the effort against the amplitude [rad] in the least-amplitude program: a
 #: trace that breaks the ties between flights of the same amplitude (with none, some of
 #: these programs ended short of the solver's full accuracy).
@@ -96,8 +99,8 @@ class AxisProgram:
             return -1.0
         return None
 
-    def solve(self, steps: int, vertical: np.ndarray | None = None, knots_only: bool = False
-              ) -> tuple[np.ndarray, np.ndarray] | None:
+    def solve(self, steps: int, vertical: np.ndarray | None = None, knots_only: bool = False,
+              also: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
         """Actions (steps,) and states (steps + 1, n) of the least-effort feasible flight
         under the vertical actions ``vertical`` (steps,) [m/s^2] (None: hover), or None
         where none is feasible.
@@ -107,13 +110,17 @@ class AxisProgram:
         steps are asked too, and the program solved again, until no step does.
         ``knots_only``: stop after the first solve (the relaxation, feasible where
         :meth:`least_amplitude` is within the amplitude); its solution may swing beyond the
-        amplitude between knots."""
+        amplitude between knots. ``also``: steps whose blocks are asked from the first solve
+        on (another axis' :meth:`binding_steps`): the same flight, in fewer rounds where
+        this axis binds there too."""
         program = self._program(steps, vertical)
         if self.amplitude is None:
             return program.solve(np.zeros(0, int))
         asked = program.knots[1:] - 1
         if knots_only:
             return program.solve(asked)
+        if also is not None and len(also):
+            asked = np.union1d(asked, program.block_steps(np.asarray(also)))
         for _ in range(_CUT_ROUNDS):
             solved = program.solve(asked)
             if solved is None:
@@ -125,6 +132,14 @@ class AxisProgram:
                 return solved
             asked = np.union1d(asked, program.block_steps(np.flatnonzero(beyond)))
         return program.solve(np.arange(steps))
+
+    def binding_steps(self, states: np.ndarray) -> np.ndarray:
+        """The steps of a flight's ``states`` (steps + 1, n), the states after them, where
+        its amplitude is within :data:`_BINDING` of this axis' bound (none without one)."""
+        if self.amplitude is None:
+            return np.zeros(0, int)
+        amplitude = np.hypot(states[1:, 2], states[1:, 3] / self.omega)
+        return np.flatnonzero(amplitude >= self.amplitude * (1.0 - _BINDING))
 
     def least_amplitude(self, steps: int, vertical: np.ndarray | None = None) -> float:
         """The least swing amplitude [rad] at the knots of any flight of ``steps`` steps to
