@@ -5,9 +5,12 @@ and once on the paper and pendulum models. Reached share, arrival time and max s
 ``--tail``: the coupled preset's noisy trials only: percentiles of their arrival times,
 how long they take to come within the settle's 1.75 m and how long from there, against the
 noise-free flight; and each trial that does not arrive in 15 s: its top speed, the farthest
-it got from the goal (after starting 32 m away) and its last state.
+it got from the goal (after starting 32 m away) and its last state. ``--sources``: the
+coupled preset's trials with the noise on some state components only (position, velocity,
+swing, position and velocity, all): which of them costs the arrivals. Each trial draws the
+same noise as the full noisy model of its seed, and applies it to those components.
 
-    python bench/far_start_noisy.py [--trials 100] [--case min-time] [--tail]
+    python bench/far_start_noisy.py [--trials 100] [--case min-time] [--tail] [--sources]
 """
 
 import argparse
@@ -16,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingfree_core.dynamics.models import make_model
+from swingfree_core.dynamics.models import NoisyModel, PaperModel, make_model
 from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning.greedy import GreedyPlanner
@@ -89,17 +92,61 @@ def tail(value, trials: int) -> dict:
             'misses': missed}
 
 
+#: ``--sources``: the state components each case puts the noise on.
+SOURCES = {'position': slice(0, 3), 'velocity': slice(3, 6), 'swing': slice(6, 10),
+           'position and velocity': slice(0, 6), 'all': slice(0, 10)}
+
+
+class ComponentNoise(NoisyModel):
+    """The noisy paper model with its noise on the components ``components`` only (a
+    slice of the state): the same draws as the full model's, the rest set aside."""
+
+    def __init__(self, components: slice, seed: int) -> None:
+        super().__init__(PaperModel(), 0.05, seed)
+        self.mask = np.zeros(10)
+        self.mask[components] = 1.0
+
+    def step(self, states: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        clean = self.model.step(states, actions)
+        noise = self.rng.uniform(-self.fraction, self.fraction, clean.shape)
+        return clean * (1.0 + self.mask * noise)
+
+
+def sources(value, trials: int) -> dict:
+    """The coupled preset's trials with the noise on each of :data:`SOURCES`: how many
+    arrive, their arrival-time percentiles and median max swing."""
+    planner = GreedyPlanner(value, model=make_planning_model('paper'), max_swing_deg=15.0,
+                            settle_s=1.2)
+    out = {}
+    for name, components in SOURCES.items():
+        results = [rollout(planner, ComponentNoise(components, seed), START)
+                   for seed in range(trials)]
+        times = np.array([r.arrival_time[0] for r in results if r.reached[0]])
+        out[name] = {'reached': len(times), 'trials': trials,
+                     **{f'arrival_s_p{q}': round(float(np.percentile(times, q)), 2)
+                        for q in (50, 90, 99)},
+                     'max_swing_deg_median': round(float(np.median(
+                         [r.max_swing_deg()[0] for r in results])), 1)}
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--trials', type=int, default=100)
     ap.add_argument('--tail', action='store_true',
                     help="only the coupled preset's noisy trials: arrival times and misses")
+    ap.add_argument('--sources', action='store_true',
+                    help="only the coupled preset's trials, with the noise on some state "
+                         'components at a time')
     ap.add_argument('--case', choices=sorted(CASE_NAMES), action='append',
                     help='only these cases (repeatable; default: all four)')
     args = ap.parse_args()
     coupled = load_psi_file(PARAMS / 'psi_coupled.yaml')
     if args.tail:
         print(json.dumps(tail(coupled, args.trials), indent=1))
+        return
+    if args.sources:
+        print(json.dumps(sources(coupled, args.trials), indent=1))
         return
     cases = {'paper preset': (load_psi_file(PARAMS / 'psi_3d.yaml'), 0.0, 0.0, 0.0, 'paper', 0.0),
              'coupled, 15 deg, 1.2 s settle': (coupled, 15.0, 0.0, 1.2, 'paper', 0.0),
