@@ -149,8 +149,9 @@ def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) ->
     mirror = x_axis.mirror_of(y_axis)
     # y's cut rounds start from the blocks where x binds: one round instead of three off
     # the diagonal (4.6,4.9,4.8) under 6 deg.
-    y = y_axis.solve(steps, z[0], knots_only, also=x_axis.binding_steps(x[1])) \
-        if mirror is None else (mirror * x[0], mirror * x[1])
+    also = None if knots_only else x_axis.binding_steps(x[1])
+    y = y_axis.solve(steps, z[0], knots_only, also) if mirror is None \
+        else (mirror * x[0], mirror * x[1])
     return None if y is None else [x, y, z]
 
 
