@@ -122,7 +122,7 @@ ACTION_SHARE = 0.8
 RESTART_SWING_SHARE = 0.3
 #: How far beyond the swing cap [deg] the predicted rest of a settle (or a minimum-time
 #: reference) may swing before a knock ends it: off the planning model the prediction
-#: drifts a little (:meth:`TerminalSettle.continues`).
+#: drifts a little (:func:`.tracked_flight.knocked`).
 KNOCK_SLACK_DEG = 1.0
 
 
@@ -270,21 +270,6 @@ class TerminalSettle:
         swing = math.radians(self.swing_cap_deg(max_swing_deg))
         tau = self.longest_s / len(response.gains)
         return response.shortest_start(state, int(round(self.duration_s / tau)), swing)
-
-    def continues(self, state, k: int, response: SettleResponse,
-                  max_swing_deg: float = 0.0) -> bool:
-        """Whether the settle goes on at step ``k`` of ``response`` from ``state``: the rest
-        of it, as predicted from there, swings at most :data:`KNOCK_SLACK_DEG` beyond the
-        swing cap. Off the planning model the prediction drifts a little, hence the margin;
-        a knock breaks it, and the greedy law takes over again (under the budget) until the
-        state is near once more.
-
-        The actions are not checked here: near the settle's end its gains are large, so a
-        small tracking error (the MuJoCo plant's cascade) predicts large actions, and
-        ending the settle on that made it restart over and over (5 deg of residual swing).
-        """
-        return response.swing_peak(state, k) <= math.radians(
-            self.swing_cap_deg(max_swing_deg) + KNOCK_SLACK_DEG)
 
 
 @numba.njit(cache=True)

@@ -56,9 +56,10 @@ class SettleRun:
     arrived instead of 99 (``docs/method.md``). A start-only try also keeps every later
     tick of the closed loop free of the solver.
 
-    A knock that puts the rest of a settle beyond the swing cap
-    (:meth:`TerminalSettle.continues`; for a reference, its own swing plus the LQR's
-    predicted answer to the deviation from it) ends it: the greedy law again, and a
+    A knock that puts the rest of a settle beyond the swing cap by more than
+    :data:`.settle.KNOCK_SLACK_DEG` (:func:`.tracked_flight.knocked`: what it tracks, rest at
+    the goal or a reference, plus the LQR's predicted answer to the deviation from it) ends
+    it: the greedy law again, and a
     new settle as soon as one hands over once the greedy law has damped the swing to
     :data:`RESTART_SWING_SHARE` of the cap, but after :data:`MAX_KNOCKS` knocked ones none:
     the greedy law flies the rest. A settle that has run to its end without meeting
@@ -101,6 +102,7 @@ class SettleRun:
         self._given, self._solve = reference, solve
         #: The reference the flight started with, or None.
         self.started_reference: MinTimeReference | None = None
+        self._rest: tuple | None = None  # what an LQR settle tracks: rest (:meth:`_tracked`)
 
     @property
     def last_step(self) -> int:
@@ -153,18 +155,25 @@ class SettleRun:
         if compiled_kind(model) is None or k >= self.last_step or steps <= 0:
             return None
         j0 = k - self._first
-        length = self.last_step - self._first + 1  # the steps of the settle under way
-        if self.reference is None:  # an LQR settle tracks rest at the goal
-            actions, states = np.zeros((length, 3)), np.zeros((length + 1, 10))
-            swings, peaks = np.zeros((length + 1, 4)), np.zeros(length + 1)
-        else:
-            actions, states = self.reference.actions, self.reference.states
-            swings, peaks = self.reference.swings, self.reference.tail_peaks
+        actions, states, swings, peaks = self._tracked()
         knock = (swings, peaks, self._active, self._cap_rad())
         flown, flown_actions, _ = fly_tracked(
             model, state, actions, states, self._active.gains, self._first, j0,
-            min(length - 1, j0 + steps), ACTION_LIMIT_M_S2, knock)
+            min(len(actions) - 1, j0 + steps), ACTION_LIMIT_M_S2, knock)
         return flown, flown_actions
+
+    def _tracked(self) -> tuple:
+        """What the settle under way tracks, one row a step of it: actions (m, 3), states
+        (m + 1, 10), their swings (m + 1, 4) and largest swing after each step (m + 1,); a
+        reference's own, or for an LQR settle rest at the goal (zeros, made once per length)."""
+        if self.reference is not None:
+            ref = self.reference
+            return ref.actions, ref.states, ref.swings, ref.tail_peaks
+        length = self.last_step - self._first + 1
+        if self._rest is None or len(self._rest[0]) != length:
+            self._rest = (np.zeros((length, 3)), np.zeros((length + 1, 10)),
+                          np.zeros((length + 1, 4)), np.zeros(length + 1))
+        return self._rest
 
     def _start_min_time(self, state) -> int | None:
         """At the flight's first step, start a minimum-time reference where one exists:
@@ -194,13 +203,17 @@ class SettleRun:
         return len(response.gains) - reference.steps
 
     def _continues(self, state, k: int) -> bool:
-        if self.reference is None:
-            return self.settle.continues(state, k, self._active, self.max_swing_deg)
-        # The compiled flight's own check (a bound first, the prediction where it does not
-        # decide), so a tick and a plan end a reference at the same step.
-        ref = self.reference
-        return not knocked(state, k - self._first, k, ref.states, ref.swings, ref.tail_peaks,
-                           self._active, self._cap_rad())
+        """Whether no knock ends the settle under way at its step ``k`` from ``state``.
+
+        The compiled flight's own check (a bound first, the prediction where it does not
+        decide), so a tick and a plan end a settle or a reference at the same step. Only
+        the swing is checked, not the actions: near a settle's end its gains are large, so
+        a small tracking error (the MuJoCo plant's cascade) predicts large actions, and
+        ending the settle on that made it restart over and over (5 deg of residual swing).
+        """
+        _, states, swings, peaks = self._tracked()
+        return not knocked(state, k - self._first, k, states, swings, peaks, self._active,
+                           self._cap_rad())
 
     def _cap_rad(self) -> float:
         """The swing cap [rad]: the budget, or the settle's own swing where there is none."""
