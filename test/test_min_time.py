@@ -309,7 +309,9 @@ def test_the_knock_checks_bound_is_never_below_its_prediction(model):
         for size in (1e-3, 1e-1, 1.0, 5.0):
             deviation = size * scales * rng.standard_normal(10)
             bound = ref.tail_peaks[j] + response.swing_tail_columns[k] @ np.abs(deviation)
-            peak = ref.peak_after(j, response.swing_tails[k] @ deviation)
+            # The prediction: the reference's swing after step j plus the LQR's answer.
+            peak = np.max(np.linalg.norm(ref.swings[j + 1:] + response.swing_tails[k] @ deviation,
+                                         axis=1))
             assert bound >= peak * (1.0 - 1e-12), (j, size, bound, peak)
             limit = math.radians(8.0 + 1.0)  # the check's limit
             decided.append(bound < limit)

@@ -109,11 +109,6 @@ class MinTimeReference:
         norms = np.linalg.norm(self.swings, axis=1)
         return np.r_[np.maximum.accumulate(norms[::-1])[::-1][1:], 0.0]
 
-    def peak_after(self, j: int, deviation_swings: np.ndarray) -> float:
-        """The largest swing amplitude [rad] after step ``j``, with ``deviation_swings``
-        (n - j, 4) added: the linear prediction of a deviation's share."""
-        return float(np.max(np.linalg.norm(self.swings[j + 1:] + deviation_swings, axis=1)))
-
 
 def axis_split(state, swing_rad: float, omega: float) -> tuple[float, float] | None:
     """The budget's shares ``(b_x, b_y)`` [rad], ``b_x^2 + b_y^2 = swing_rad^2``: first what
