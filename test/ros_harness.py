@@ -214,6 +214,16 @@ class Probe(Node):
             assert waiting_for_mocap(reason) and time.monotonic() < give_up, reason
             self.spin_for(0.2)
 
+    def setpoint_after(self, event: dict, timeout: float = 5.0) -> np.ndarray:
+        """Position of the first setpoint stamped after ``event`` (a status change). The
+        status and setpoint topics are delivered apart, so the setpoints received when the
+        event arrives may still be from before it."""
+        def first():
+            return next((s[2] for s in self.setpoints if s[1] > event['stamp']), None)
+        assert self.spin_until(lambda: first() is not None, timeout), \
+            f"no setpoint stamped after {event['state']} at {event['stamp']}"
+        return first()
+
     def events(self, state: str) -> list[dict]:
         """Status changes (not heartbeats or notices) with the given state."""
         return [s for s in self.statuses if s['state'] == state and not s.get('heartbeat')

@@ -190,7 +190,7 @@ def test_a_cable_that_looks_slack_aborts_to_a_hold(ros, tmp_path, offset):
             probe.spin_for(0.005)
         (aborted,) = probe.events('aborted')
         assert 'cable looks slack' in aborted['reason']
-        held = probe.setpoints[-1][2]
+        held = probe.setpoint_after(aborted)
         probe.spin_for(1.0)
         assert math.dist(probe.setpoints[-1][2], held) < 1e-6  # holding still
         assert planner.alive()
@@ -222,7 +222,7 @@ def test_the_closed_loop_aborts_to_a_hold_over_dds(ros, tmp_path, params, knock,
             assert probe.spin_until(lambda: probe.events('aborted'), 5.0)
         (aborted,) = probe.events('aborted')
         assert reason in aborted['reason'] and 'aborted to a hold' in aborted['reason']
-        held = probe.setpoints[-1][2]
+        held = probe.setpoint_after(aborted)
         probe.spin_for(0.5)
         assert math.dist(probe.setpoints[-1][2], held) < 1e-6
         assert planner.alive()
