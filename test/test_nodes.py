@@ -65,10 +65,20 @@ def test_a_planned_flight_arrives_on_time_at_50_hz(system):
     assert probe.spin_until(lambda: math.dist(probe.vehicle[-1][1], goal) < 0.05, 5.0)
 
 
+def held_setpoint(probe) -> np.ndarray:
+    """The setpoint the vehicle holds: once the flight before has arrived, the latest one,
+    after one stamped later than the arrival has come (status and setpoints are separate
+    topics); the first hover where no flight came before."""
+    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+    arrived = probe.last_status(state='arrived')
+    if arrived is not None:
+        probe.setpoint_after(arrived)
+    return probe.setpoints[-1][2]
+
+
 def test_a_start_pose_plans_without_flying(system):
     probe, _, _ = system
-    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
-    before = probe.setpoints[-1][2]
+    before = held_setpoint(probe)
     flights = len(probe.events('flying'))
     path = probe.plan((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.8))
     first = path.poses[0].pose.position
@@ -98,8 +108,7 @@ BAD_REQUESTS = {
 def test_bad_requests_get_an_empty_plan_and_change_nothing(system, case):
     probe, planner, _ = system
     kwargs, reason = BAD_REQUESTS[case]
-    probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
-    before = probe.setpoints[-1][2]
+    before = held_setpoint(probe)
     n = len(probe.setpoints)
     path = probe.request(**kwargs)
     assert len(path.poses) == 0
