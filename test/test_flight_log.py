@@ -335,6 +335,7 @@ def test_running_out_of_space_mid_flight_never_stops_the_stream(ros, tmp_path):
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
         failed = [s['stamp'] for s in probe.statuses if 'failed' in str(s.get('logging', ''))]
         assert failed
+        probe.setpoint_after(probe.last_status(state='arrived'))  # the flight's last ones too
         flight = [s for s in probe.setpoints if s[5] > 0]
         stamps = np.array([s[1] for s in flight])
         # The stream went on after the failure, to the end of the plan, and never stalled
