@@ -36,7 +36,7 @@ def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wai
     sim = NodeProcess('sim_vehicle', ns, sim_params or {}, tmp / 'sim.log')
     planner = NodeProcess('planner_node', ns, {'log_dir': str(logs), 'log_after_arrival': 1.0,
                                                **(planner_params or {})}, tmp / 'planner.log')
-    probe = Probe(ns)
+    probe = Probe(ns, poses=False)  # the log has the poses: no load on the machine for them
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0), planner.output()
         probe.plan(goal)
@@ -62,17 +62,20 @@ def missed_ticks(statuses, sim_log: Path) -> int:
 @pytest.fixture(scope='module')
 def clean_flight(ros, tmp_path_factory):
     """A noise-free flight on a machine that kept up: one during which the processes missed
-    more than a few ticks is flown again, up to three times in all. What the tests below
-    check is the planner against its own prediction, not the machine's timing, which
-    ``bench/node_timing.py`` measures. (Once, in a full run at a busy moment, the flown swing
-    matched the prediction only to a correlation of 0.68; with two busy loops beside it,
-    a flight that missed 22 ticks still matched to 0.96.)"""
+    more than a few ticks is flown again, up to three times in all, and the one that missed
+    the fewest is kept. What the tests below check is the planner against its own
+    prediction, not the machine's timing, which ``bench/node_timing.py`` measures. (Once,
+    in a full run at a busy moment, the flown swing matched the prediction only to a
+    correlation of 0.68; with two busy loops beside it, a flight that missed 22 ticks still
+    matched to 0.96.)"""
+    flights = []
     for attempt in range(3):
         tmp = tmp_path_factory.mktemp(f'clean{attempt}')
         flight = fly('/logclean', tmp)
-        if missed_ticks(flight[0], tmp / 'sim.log') <= 5:
+        flights.append((missed_ticks(flight[0], tmp / 'sim.log'), attempt, flight))
+        if flights[-1][0] <= 5:
             break
-    return flight
+    return min(flights)[2]  # where none kept up, the one that missed the fewest
 
 
 def test_one_file_per_flight_read_back_by_rosbags(clean_flight):
