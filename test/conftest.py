@@ -47,11 +47,9 @@ def pytest_configure(config):
 def compiled_solvers():
     """The planner's solvers compiled (and cached on disk) once, before any test starts a
     node: a node compiling them itself would spend its readiness deadline on it."""
-    from swingfree_core.planning import min_time_axis, tracked_flight
     from swingfree_core.planning.greedy import GreedyPlanner
     from swingfree_core.planning.value import ValueFunction
-    GreedyPlanner(ValueFunction([-1.0, -1.0, -1.0, -1.0])).warm_up()
-    # What a node with a settle and the minimum-time approach compiles besides (the
-    # signatures its warm-up calls, which the core's own tests need not all call).
-    tracked_flight.warm_up()
-    min_time_axis.warm_up()
+    # With a settle and the minimum-time approach, the warm-up compiles all a node's does
+    # (signatures the core's own tests need not all call).
+    GreedyPlanner(ValueFunction([-1.0, -1.0, -1.0, -1.0]), settle_s=1.2,
+                  min_time_s=12.0).warm_up()
