@@ -189,3 +189,26 @@ def test_asking_another_axis_binding_blocks_first_gives_the_same_flight(
 def test_an_axis_without_a_bound_has_no_binding_steps():
     z = axis((1.0,), None, which=2)
     assert len(z.binding_steps(z.solve(150)[1])) == 0
+
+
+def test_the_warm_up_compiles_what_a_plan_calls(python):
+    """In a process of its own (this one may have compiled more already): after
+    ``warm_up`` a program's solve compiles nothing more, so a node's first plan does not
+    wait for the compiler."""
+    import subprocess
+    code = ('import numpy as np\n'
+            'from swingfree_core.dynamics.models import PaperModel\n'
+            'from swingfree_core.planning.min_time import AXES, Linearization\n'
+            'from swingfree_core.planning import min_time_axis as m\n'
+            'm.warm_up()\n'
+            'compiled = len(m._block_maps_compiled.signatures)\n'
+            'lin = Linearization.of(PaperModel())\n'
+            '(idx, u) = AXES[0]\n'
+            'sel = np.ix_(list(idx), list(idx))\n'
+            'axis = m.AxisProgram(lin.A[sel], lin.dA[sel], lin.B[list(idx), u],\n'
+            '                     np.array([-1.0, 0.0, 0.0, 0.0]), 0.2, 3.0, 4.0)\n'
+            'assert axis.solve(120) is not None\n'
+            'print(compiled, len(m._block_maps_compiled.signatures))\n')
+    out = subprocess.run([python, '-c', code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ['1', '1']

@@ -313,8 +313,9 @@ def _layout(steps: int, n: int, knot_steps: int) -> _Layout:
 
 def warm_up() -> None:
     """Compile the block maps (numba; cached on disk after the first time), so that a node's
-    first plan does not wait for the compiler."""
-    _block_maps(knot_layout(3, 2), np.tile(np.eye(2), (3, 1, 1)), np.ones(2))
+    first plan does not wait for the compiler. The knots come from a program's own layout:
+    they are read-only there, which numba compiles for apart."""
+    _block_maps(_layout(3, 2, 2).knots, np.tile(np.eye(2), (3, 1, 1)), np.ones(2))
 
 
 def _block_maps(knots: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
