@@ -59,6 +59,13 @@ def missed_ticks(statuses, sim_log: Path) -> int:
         int(m) for m in re.findall(r'(\d+) missed', sim_log.read_text()))
 
 
+def delivered_share(stamps: np.ndarray, rate_hz: float = 100.0) -> float:
+    """The logged poses over the mocap ticks their stamps [s] span (the sim's default rate):
+    1 when every capture arrived, less for each dropout or tick the sim missed."""
+    ticks = round((stamps[-1] - stamps[0]) * rate_hz) + 1
+    return len(stamps) / ticks
+
+
 @pytest.fixture(scope='module')
 def clean_flight(ros, tmp_path_factory):
     """A noise-free flight on a machine that kept up: one during which the processes missed
@@ -126,8 +133,11 @@ def test_a_perturbed_flight_moves_the_metrics(ros, tmp_path, clean_flight):
     noisy = compare_flight(read_flight_log(files[0])).summary
     assert noisy['swing_rms_error_deg'] > clean['swing_rms_error_deg']
     assert noisy['swing_correlation'] < clean['swing_correlation']
-    log = read_flight_log(files[0])
-    assert len(log.vehicle) < 0.95 * len(read_flight_log(clean_files[0]).vehicle)  # dropouts
+    # Dropouts: fewer poses per capture tick. A count would not do: the noisy flight may
+    # take longer to arrive, and its log then spans more ticks.
+    clean_share = delivered_share(read_flight_log(clean_files[0]).vehicle[:, 0])
+    noisy_share = delivered_share(read_flight_log(files[0]).vehicle[:, 0])
+    assert noisy_share < clean_share - 0.05, (noisy_share, clean_share)
 
 
 def test_compare_cli_prints_json_and_writes_the_plot(clean_flight, tmp_path):
