@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from ..errors import ConfigError
 from .value import PsiFileError
@@ -200,6 +199,10 @@ def fit_negative_definite(F: np.ndarray, y: np.ndarray, previous: np.ndarray) ->
     Parametrized by Cholesky factors, ``W = -L L^T``, and solved by Levenberg-Marquardt from
     ``previous`` (the last iterate), so each value-iteration step starts where the last ended.
     """
+    # Imported here: only learning fits, and scipy.optimize would add about half a second to
+    # every planner node's start-up.
+    from scipy.optimize import least_squares
+
     x0 = _factors_of_psi(previous) if np.any(previous) else _factors_of_psi(
         -np.array([1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 0], float))
     scale = float(np.std(y)) or 1.0
