@@ -142,12 +142,19 @@ class Probe(Node):
         self.create_subscription(String, 'status', self._on_status, STATUS_QOS)
         self.create_subscription(PathMsg, 'planned_path', self.paths.append, LATCHED)
         if poses:
-            self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
-                                     qos_profile_sensor_data)
+            self.watch_poses()
+        self.client = self.create_client(GetPlan, 'plan_to_waypoint')
+
+    def watch_poses(self, load: bool = True) -> None:
+        """Record the mocap poses from now on: the vehicle's, and the load's unless not
+        asked for. 100 Hz each is a load on the test process; tests that look at the poses
+        only at the end start watching then."""
+        self.create_subscription(PoseStamped, 'vehicle/pose', self._on_pose,
+                                 qos_profile_sensor_data)
+        if load:
             self.create_subscription(PoseStamped, 'load/pose',
                                      lambda m: self.load.append(pose_position(m)[:2]),
                                      qos_profile_sensor_data)
-        self.client = self.create_client(GetPlan, 'plan_to_waypoint')
 
     def _on_setpoint(self, msg) -> None:
         self.setpoints.append((time.monotonic(),) + setpoint_fields(msg))

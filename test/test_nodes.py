@@ -1,6 +1,7 @@
 """Planner and simulated vehicle as separate processes, over real rclpy and Fast DDS."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -205,30 +206,44 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
         planner.stop()
 
 
+def spin_all_until(probes, predicate, timeout: float) -> bool:
+    """Spin every probe in turn until ``predicate()`` holds or ``timeout`` [s] passes: one
+    waited on alone would leave the others' messages to pile up unread."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        for probe in probes:
+            rclpy.spin_once(probe, timeout_sec=0.005)
+    return bool(predicate())
+
+
 def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
     starts = {'/quad1': (-1.0, -1.0, 1.0), '/quad2': (1.0, 1.0, 1.5)}
     goals = {'/quad1': (1.0, -1.0, 1.0), '/quad2': (-1.0, 1.0, 0.8)}
     procs, probes = [], {}
     try:
         for ns, start in starts.items():
-            procs.append(NodeProcess('sim_vehicle', ns, {'initial_position': start},
+            procs.append(NodeProcess('sim_vehicle', ns, {'initial_position': start,
+                                                         'mocap_rate_hz': 50.0},
                                      tmp_path / f'{ns[1:]}_sim.log'))
             procs.append(NodeProcess('planner_node', ns, {}, tmp_path / f'{ns[1:]}_pl.log'))
-            probes[ns] = Probe(ns)
-        for ns, probe in probes.items():
+            # Four nodes on 2 cores: mocap at 50 Hz (at 100 Hz the simulators missed 10-30%
+            # of their ticks), the test process reads the poses only at the end, and each
+            # pair starts once the one before streams (start-up is the busiest time).
+            probe = probes[ns] = Probe(ns, poses=False)
             assert probe.spin_until(lambda p=probe: len(p.setpoints) > 5, 20.0)
-            np.testing.assert_allclose(probe.setpoints[-1][2], starts[ns], atol=1e-3)
+            np.testing.assert_allclose(probe.setpoints[-1][2], start, atol=1e-3)
         for ns, probe in probes.items():
             # Four node processes on 2 cores: a planner can stall for ~0.3 s and refuse a
             # request as 'mocap is stale' (docs/benchmarks.md, soak); plan() asks again then.
             probe.plan(goals[ns])
-        for ns, probe in probes.items():
-            others = [p for n, p in probes.items() if n != ns]
-            # Four node processes on 2 cores: a 6 s flight can take much longer under load.
-            assert probe.spin_until(lambda p=probe: p.last_status(state='arrived') is not None,
-                                    40.0)
-            for other in others:
-                rclpy.spin_once(other, timeout_sec=0.0)
+        # Four node processes on 2 cores: a 6 s flight can take much longer under load.
+        assert spin_all_until(probes.values(), lambda: all(
+            p.last_status(state='arrived') for p in probes.values()), 40.0), \
+            {ns: (p.statuses[-3:], p.events('aborted')) for ns, p in probes.items()}
+        for probe in probes.values():
+            probe.watch_poses(load=False)
         for ns, probe in probes.items():
             # The status and the setpoint of the arrival tick travel on different topics.
             assert probe.spin_until(
@@ -237,8 +252,8 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
                  [proc.output()[-2000:] for proc in procs])
             # The vehicle follows its setpoints with a lag (longer on a loaded machine), and
             # holds the goal after arrival.
-            assert probe.spin_until(
-                lambda p=probe, g=goals[ns]: math.dist(p.vehicle[-1][1], g) < 0.1, 5.0)
+            assert probe.spin_until(lambda p=probe, g=goals[ns]: bool(p.vehicle) and math.dist(
+                p.vehicle[-1][1], g) < 0.1, 5.0)
             assert len(probe.events('flying')) == 1
     finally:
         for probe in probes.values():
