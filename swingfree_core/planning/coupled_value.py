@@ -199,8 +199,8 @@ def fit_negative_definite(F: np.ndarray, y: np.ndarray, previous: np.ndarray) ->
     Parametrized by Cholesky factors, ``W = -L L^T``, and solved by Levenberg-Marquardt from
     ``previous`` (the last iterate), so each value-iteration step starts where the last ended.
     """
-    # Imported here: only learning fits, and scipy.optimize would add about half a second to
-    # every planner node's start-up.
+    # Imported here: only learning fits, and every planner node would otherwise load
+    # scipy.optimize at start-up for nothing.
     from scipy.optimize import least_squares
 
     x0 = _factors_of_psi(previous) if np.any(previous) else _factors_of_psi(
