@@ -55,6 +55,9 @@ def _add_evaluate(sub) -> None:
                         'mujoco is the physics plant')
     p.add_argument('--start-sets', nargs='+', choices=START_SETS, default=list(START_SETS),
                    help='table2, front: the start sets')
+    p.add_argument('--budgets', nargs='+', type=number_arg(0.0, 80.0), default=None,
+                   metavar='DEG', help="front: the coupled planner's swing budgets [deg], 0 "
+                   "for none (default: 0 15 12 10 8 6 4)")
     p.add_argument('--plant', choices=('point', 'mujoco'), default='point',
                    help='disturbances: the simulated vehicle')
     p.add_argument('--json', action='store_true')

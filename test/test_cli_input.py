@@ -43,6 +43,19 @@ def test_plan_arguments_out_of_range_give_one_line(capsys, argv, expected):
     assert code == 2 and expected in line, line
 
 
+@pytest.mark.parametrize('budgets, expected', [
+    (['-1'], 'argument --budgets: -1 is out of range'),
+    (['8', '90'], 'argument --budgets: 90 is out of range'),
+    (['nan'], 'argument --budgets: nan is out of range'),
+    (['eight'], "argument --budgets: expected a number, got 'eight'"),
+])
+def test_front_budgets_out_of_range_give_one_line(tmp_path, capsys, budgets, expected):
+    code, line = run(['evaluate', '--experiment', 'front', '--out', str(tmp_path),
+                      '--budgets', *budgets], capsys)
+    assert code == 2 and expected in line, line
+    assert not any(tmp_path.iterdir())  # refused before anything ran
+
+
 def test_yaml_aliases_are_refused_before_they_expand(tmp_path, capsys):
     bomb = tmp_path / 'bomb.yaml'
     lines = ['a0: &a0 [-1.0, -1.0]'] + [f'a{k}: &a{k} [*a{k - 1}, *a{k - 1}, *a{k - 1}]'

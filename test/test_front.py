@@ -1,15 +1,19 @@
 """The time-against-swing front: every method on one case, and the report's files."""
 
 import json
-from types import SimpleNamespace
 
 import numpy as np
 
+from swingfree_core.cli import main
 from swingfree_core.dynamics.models import PaperModel
 from swingfree_core.dynamics.state import make_state, swing_deg
 from swingfree_core.evaluation.baselines import dp_lqr, execute
-from swingfree_core.evaluation.front import FrontCase, front_case, front_verdict
-from swingfree_core.evaluation.reports import run_experiment
+from swingfree_core.evaluation.front import (
+    COUPLED_METHODS,
+    FrontCase,
+    front_case,
+    front_verdict,
+)
 from swingfree_core.planning.psi_file import load_psi
 from swingfree_core.resources import params_dir
 
@@ -45,13 +49,16 @@ def test_front_rows_of_one_case():
                 x for x in (v['DP'], v['ZVD']) if x is not None) + 1e-9)
 
 
-def test_front_report_writes_table_figure_and_json(tmp_path):
-    args = SimpleNamespace(psi_3d=params_dir() / 'psi_3d.yaml',
-                           psi_coupled=params_dir() / 'psi_coupled.yaml',
-                           start_sets=['[-1,1]^3'], simulators=['pendulum'], seed=0, trials=2)
-    summary = run_experiment('front', args, tmp_path)
+def test_front_report_writes_table_figure_and_json(tmp_path, capsys):
+    # Two of the budgets (the default's seven cost most of the run's time).
+    assert main(['evaluate', '--experiment', 'front', '--start-sets', '[-1,1]^3',
+                 '--simulators', 'pendulum', '--trials', '2', '--budgets', '0', '8', '8',
+                 '--out', str(tmp_path), '--json']) == 0
+    rows = json.loads(capsys.readouterr().out)  # how many the report has
     doc = json.loads((tmp_path / 'front.json').read_text())
-    assert summary['rows'] == len(doc['rows']) > 20
+    assert rows == len(doc['rows']) > 20
+    for method in COUPLED_METHODS:  # each planner at each budget once
+        assert sorted(r['setting'] for r in doc['rows'] if r['method'] == method) == [0.0, 8.0]
     assert all(r['trials'] == 2 for r in doc['rows'])
     text = (tmp_path / 'front.md').read_text()
     assert '## pendulum' in text and 'front_pendulum.png' in text

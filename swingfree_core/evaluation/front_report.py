@@ -11,6 +11,7 @@ import numpy as np
 from .disturbance_report import fmt
 from .front import (
     BASELINES,
+    BUDGETS_DEG,
     COUPLED_METHODS,
     MIN_TIME_S,
     FrontCase,
@@ -31,7 +32,10 @@ MARKERS = {'paper preset': ('*', 'k'), 'coupled': ('o', 'tab:red'),
 
 
 def front_cases(start_sets, simulators, paper_psi, coupled_psi, seed: int = 0,
-                trials: int | None = None) -> list[FrontCase]:
+                trials: int | None = None, budgets=None) -> list[FrontCase]:
+    """One case per simulator and start set; ``budgets`` [deg] (0: none) are the coupled
+    planner's, :data:`BUDGETS_DEG` unless given."""
+    budgets = BUDGETS_DEG if budgets is None else tuple(dict.fromkeys(map(float, budgets)))
     cases = []
     for sim in simulators:
         for start_set in start_sets:
@@ -40,7 +44,7 @@ def front_cases(start_sets, simulators, paper_psi, coupled_psi, seed: int = 0,
                            TRIALS['random'] if random else
                            TRIALS['noisy'] if sim == 'noisy' else 1)
             cases.append(FrontCase(start_set, sim, n, tuple(map(float, paper_psi)),
-                                   tuple(map(float, coupled_psi)), seed))
+                                   tuple(map(float, coupled_psi)), seed, budgets))
     return cases
 
 
@@ -84,8 +88,8 @@ def _plot(path: Path, rows: list[dict], simulator: str, start_sets) -> None:
 
 
 def front_report(paper_psi, coupled_psi, start_sets, simulators, out: Path, seed: int = 0,
-                 trials: int | None = None, progress=None) -> dict:
-    cases = front_cases(start_sets, simulators, paper_psi, coupled_psi, seed, trials)
+                 trials: int | None = None, budgets=None, progress=None) -> dict:
+    cases = front_cases(start_sets, simulators, paper_psi, coupled_psi, seed, trials, budgets)
     return render_front(run_front(cases, progress=progress), start_sets, simulators, out)
 
 
