@@ -149,8 +149,11 @@ def test_a_stalled_planner_says_its_loop_missed_ticks_and_streams_on(ros, tmp_pa
         assert probe.spin_until(lambda: 'setpoint stream: the 50 Hz loop missed' in
                                 planner.output(), 5.0), planner.output()
         assert probe.spin_until(lambda: len(probe.setpoints) > n + 25, 5.0)
-        beat = probe.last_status(heartbeat=True)
-        assert beat['stream']['missed'] >= 15  # 0.4 s stopped: 20 ticks due
+        # 0.4 s stopped: 20 ticks due. The heartbeat (1 Hz) counts them once one comes after
+        # the stall; the last one received may still be from before it.
+        assert probe.spin_until(lambda: (beat := probe.last_status(heartbeat=True)) is not None
+                                and beat['stream']['missed'] >= 15, 5.0), \
+            probe.last_status(heartbeat=True)
     finally:
         probe.destroy_node()
         assert planner.stop() == 0 and sim.stop() == 0
