@@ -40,6 +40,7 @@ def _add_train(sub) -> None:
 
 def _add_evaluate(sub) -> None:
     from .evaluation.experiments import ALL_SIMULATORS, SIMULATORS, START_SETS
+    from .evaluation.front import BUDGETS_DEG
     from .evaluation.reports import EXPERIMENTS
     p = sub.add_parser('evaluate', help="reproduce the paper's experiments")
     p.add_argument('--experiment', required=True, choices=sorted(EXPERIMENTS))
@@ -57,7 +58,7 @@ def _add_evaluate(sub) -> None:
                    help='table2, front: the start sets')
     p.add_argument('--budgets', nargs='+', type=number_arg(0.0, 80.0), default=None,
                    metavar='DEG', help="front: the coupled planner's swing budgets [deg], 0 "
-                   "for none (default: 0 15 12 10 8 6 4)")
+                   f"for none (default: {' '.join(f'{b:g}' for b in BUDGETS_DEG)})")
     p.add_argument('--plant', choices=('point', 'mujoco'), default='point',
                    help='disturbances: the simulated vehicle')
     p.add_argument('--json', action='store_true')

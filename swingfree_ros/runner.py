@@ -62,15 +62,19 @@ def run_node(make_node, name: str, args: list[str] | None = None,
 
 
 def spin_until(node, predicate, timeout: float, poll: float = 0.01) -> bool:
-    """Spin ``node`` until ``predicate()`` holds or ``timeout`` [s] passes; its last value.
+    """Spin ``node`` (or each of a sequence of nodes in turn, so that none leaves its
+    messages unread while another is waited on) until ``predicate()`` holds or ``timeout``
+    [s] passes; its last value.
 
     For scripts and tests that wait on messages with a deadline instead of a fixed sleep.
     """
+    nodes = list(node) if isinstance(node, (list, tuple)) else [node]
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if predicate():
             return True
-        rclpy.spin_once(node, timeout_sec=poll)
+        for each in nodes:
+            rclpy.spin_once(each, timeout_sec=poll / len(nodes))
     return bool(predicate())
 
 

@@ -22,6 +22,7 @@ from rosbags.typesys import Stores, get_typestore
 
 from swingfree_core.dynamics.state import swing_angles_from_positions
 from swingfree_core.evaluation.compare import compare_flight
+from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
 from swingfree_core.logs.reader import read_flight_log
 from swingfree_core.logs.records import LogError
 
@@ -59,9 +60,10 @@ def missed_ticks(statuses, sim_log: Path) -> int:
         int(m) for m in re.findall(r'(\d+) missed', sim_log.read_text()))
 
 
-def delivered_share(stamps: np.ndarray, rate_hz: float = 100.0) -> float:
+def delivered_share(stamps: np.ndarray) -> float:
     """The logged poses over the mocap ticks their stamps [s] span (the sim's default rate):
     1 when every capture arrived, less for each dropout or tick the sim missed."""
+    rate_hz = SIM_VEHICLE_PARAMETERS['mocap_rate_hz'].default
     ticks = round((stamps[-1] - stamps[0]) * rate_hz) + 1
     return len(stamps) / ticks
 

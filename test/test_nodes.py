@@ -1,14 +1,14 @@
 """Planner and simulated vehicle as separate processes, over real rclpy and Fast DDS."""
 
 import math
-import time
 
 import numpy as np
 import pytest
-import rclpy
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import STREAM_STALL_S, NodeProcess, Probe
+
+from swingfree_ros.runner import spin_until
 
 HOME = (-1.0, -1.0, 1.0)
 
@@ -206,18 +206,6 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
         planner.stop()
 
 
-def spin_all_until(probes, predicate, timeout: float) -> bool:
-    """Spin every probe in turn until ``predicate()`` holds or ``timeout`` [s] passes: one
-    waited on alone would leave the others' messages to pile up unread."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        for probe in probes:
-            rclpy.spin_once(probe, timeout_sec=0.005)
-    return bool(predicate())
-
-
 def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
     starts = {'/quad1': (-1.0, -1.0, 1.0), '/quad2': (1.0, 1.0, 1.5)}
     goals = {'/quad1': (1.0, -1.0, 1.0), '/quad2': (-1.0, 1.0, 0.8)}
@@ -239,7 +227,7 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
             # request as 'mocap is stale' (docs/benchmarks.md, soak); plan() asks again then.
             probe.plan(goals[ns])
         # Four node processes on 2 cores: a 6 s flight can take much longer under load.
-        assert spin_all_until(probes.values(), lambda: all(
+        assert spin_until(list(probes.values()), lambda: all(
             p.last_status(state='arrived') for p in probes.values()), 40.0), \
             {ns: (p.statuses[-3:], p.events('aborted')) for ns, p in probes.items()}
         for probe in probes.values():

@@ -150,7 +150,7 @@ def _front(args, out: Path, progress) -> dict:
     from .front_report import front_report
     return front_report(load_psi(args.psi_3d)['mean'], load_psi(args.psi_coupled)['mean'],
                         args.start_sets, args.simulators, out, seed=args.seed,
-                        trials=args.trials, budgets=getattr(args, 'budgets', None),
+                        trials=args.trials, budgets=args.budgets,
                         progress=progress)
 
 
