@@ -30,6 +30,14 @@ TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_lo
           'status', 'swing/estimate', 'markers'}
 
 
+# The perturbed flight's mocap. A busy machine perturbs a clean flight too (its swing
+# matched the prediction to only 2.2 deg rms with a busy loop beside it), so each
+# perturbation is set to stand well clear of that: 3 cm on both markers is about 4 deg of
+# swing noise on the 0.62 m cable, and 10 dropouts in a row (0.1 s stale) have p ~ 6e-6.
+NOISE_STD = 0.03  # [m] per axis
+DROPOUT = 0.3  # share of captures lost
+
+
 def fly(ns, tmp, sim_params=None, planner_params=None, goal=(1.0, 1.0, 1.0), wait_log=True):
     """One flight from (-1, -1, 1); returns the probe's statuses and the log files."""
     logs = tmp / 'logs'
@@ -129,17 +137,21 @@ def test_noise_free_flight_agrees_with_the_prediction(clean_flight):
 
 def test_a_perturbed_flight_moves_the_metrics(ros, tmp_path, clean_flight):
     _, clean_files, _ = clean_flight
-    _, files, _ = fly('/logpert', tmp_path, sim_params={'noise_std': 0.01, 'latency': 0.04,
-                                                        'dropout': 0.1, 'seed': 3})
+    _, files, _ = fly('/logpert', tmp_path, sim_params={'noise_std': NOISE_STD,
+                                                        'latency': 0.04, 'dropout': DROPOUT,
+                                                        'seed': 3})
     clean = compare_flight(read_flight_log(clean_files[0])).summary
     noisy = compare_flight(read_flight_log(files[0])).summary
     assert noisy['swing_rms_error_deg'] > clean['swing_rms_error_deg']
     assert noisy['swing_correlation'] < clean['swing_correlation']
     # Dropouts: fewer poses per capture tick. A count would not do: the noisy flight may
-    # take longer to arrive, and its log then spans more ticks.
+    # take longer to arrive, and its log then spans more ticks. A busy machine loses poses
+    # too (ticks the sim missed, samples the planner's sensor-data queue overflowed: a
+    # "clean" flight on a loaded runner once delivered only 0.89), so the dropout rate is
+    # set well above what a machine loses, and the margin is a third of its expected effect.
     clean_share = delivered_share(read_flight_log(clean_files[0]).vehicle[:, 0])
     noisy_share = delivered_share(read_flight_log(files[0]).vehicle[:, 0])
-    assert noisy_share < clean_share - 0.05, (noisy_share, clean_share)
+    assert noisy_share < clean_share - DROPOUT / 3, (noisy_share, clean_share)
 
 
 def test_compare_cli_prints_json_and_writes_the_plot(clean_flight, tmp_path):
