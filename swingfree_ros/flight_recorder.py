@@ -145,11 +145,19 @@ class FlightRecorder:
             what = 'disabled' if disabled else 'lost data'
             self.logger.error(f'flight logging {what}: {message}; flying continues')
 
-    def start_flight(self, plan_id: int, t0: float) -> None:
+    def start_flight(self, plan_id: int, t0: float, plan_messages=()) -> None:
+        """Open the file of ``plan_id`` (its plan started at ``t0`` [s]) with
+        ``plan_messages``, ``(topic, msg)`` pairs logged at ``t0``, as its first messages:
+        they travel with the opening, so no pose or setpoint queued meanwhile by another
+        thread can come before them, and a file that holds any message holds the plan."""
         if self.enabled:
+            first = [self._item(topic, type_name(msg), serialize_message(msg), t0)
+                     for topic, msg in plan_messages]
             self._plan_id = plan_id
             self._close_at = None
-            self._queue.put(('open', plan_id, t0))
+            self._queue.put(('open', plan_id, t0, first))
+            with self._count_lock:
+                self.queued += len(first)
 
     def finish_flight(self, plan_id, after: float = 0.0) -> None:
         """Close the file of ``plan_id``, if it is the flight being recorded, ``after``
@@ -180,8 +188,12 @@ class FlightRecorder:
         self.poll()
         return self._plan_id is not None
 
+    @staticmethod
+    def _item(topic: str, msg_type: str, data: bytes, stamp: float) -> tuple:
+        return ('msg', topic, msg_type, data, int(stamp * 1e9), time.time_ns())
+
     def _put(self, topic: str, msg_type: str, data: bytes, stamp: float) -> None:
-        self._queue.put(('msg', topic, msg_type, data, int(stamp * 1e9), time.time_ns()))
+        self._queue.put(self._item(topic, msg_type, data, stamp))
         with self._count_lock:
             self.queued += 1
 
@@ -213,6 +225,9 @@ class FlightRecorder:
                     current = _FlightFile(path, dict(self.metadata, plan_id=item[1],
                                                      plan_start=item[2]))
                     self.files_written.append(path)
+                    for first in item[3]:  # the plan, before anything queued after it
+                        current.write(*first[1:])
+                        self.written += 1
                     # Header and metadata reach the disk at once, and the plan's messages
                     # 0.1 s later, so a kill -9 early in a flight still leaves a readable file.
                     current.stream.flush()

@@ -328,11 +328,10 @@ class PlannerNode(Node):
                 plan_id = self.supervisor.start(plan, t0, installed)
                 self.feedback.start(plan.goal, t0, plan_id, arrival_rule, plan.reference)
                 events = self.supervisor.pop_events()
-            self.recorder.start_flight(plan_id, t0)
+            self.recorder.start_flight(plan_id, t0, [(self.topics['planned_path'], path), (
+                self.topics['predicted_load_path'], load_path)])
             self.path_pub.publish(path)
             self.load_path_pub.publish(load_path)
-            self.recorder.write(self.topics['planned_path'], path, t0)
-            self.recorder.write(self.topics['predicted_load_path'], load_path, t0)
             for event in events:
                 self._publish_status(event)
             self.get_logger().info(f'plan {plan_id}: {plan.describe()}')

@@ -467,6 +467,50 @@ def test_a_missing_log_dir_is_created_and_a_removed_one_is_recreated(tmp_path):
         assert [c.msgcount for c in reader.connections] == [10]
 
 
+def test_the_plan_is_a_flights_first_message_whatever_other_threads_write(tmp_path):
+    """Poses and setpoints come from other threads while a flight opens; none of them may
+    come before the plan in the file, or a kill -9 right after the flush would leave a
+    readable log without its plan (seen once in a full run of the suite)."""
+    import threading
+
+    from mcap.reader import make_reader
+    from std_msgs.msg import String
+
+    from swingfree_ros.flight_recorder import FlightRecorder
+    rec = FlightRecorder(str(tmp_path), metadata={}, flush_period=0.05)
+    stop = threading.Event()
+
+    def poses():
+        k = 0
+        while not stop.is_set():
+            rec.write('/vehicle/pose', String(data=f'pose {k}'), 1.0 + 1e-3 * k)
+            k += 1
+            time.sleep(0)
+
+    writer = threading.Thread(target=poses)
+    writer.start()
+    try:
+        for plan_id in (1, 2, 3):
+            rec.start_flight(plan_id, 2.0 * plan_id, [('/planned_path', String(data='path')),
+                                                      ('/predicted_load_path',
+                                                       String(data='load'))])
+            time.sleep(0.1)
+            rec.finish_flight(plan_id)
+    finally:
+        stop.set()
+        writer.join()
+        rec.close()
+    files = sorted(tmp_path.glob('*.mcap'))
+    assert len(files) == 3
+    for path in files:
+        with open(path, 'rb') as fh:
+            order = [channel.topic for _, channel, _ in
+                     make_reader(fh).iter_messages(log_time_order=False)]
+        assert order[:2] == ['/planned_path', '/predicted_load_path'], (path.name, order[:5])
+        assert order.count('/vehicle/pose') > 10  # the other thread did write meanwhile
+    assert rec.written == rec.queued - rec.stats()['backlog'] - rec.dropped
+
+
 def _log_messages(path, topics):
     """{topic: [(log time [s], message)]} of the given topics, read by rosbags."""
     out = {t: [] for t in topics}
