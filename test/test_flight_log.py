@@ -8,6 +8,7 @@ import resource
 import signal
 import subprocess
 import sys
+import threading
 import time
 from html.parser import HTMLParser
 from pathlib import Path
@@ -471,9 +472,6 @@ def test_the_plan_is_a_flights_first_message_whatever_other_threads_write(tmp_pa
     """Poses and setpoints come from other threads while a flight opens; none of them may
     come before the plan in the file, or a kill -9 right after the flush would leave a
     readable log without its plan (seen once in a full run of the suite)."""
-    import threading
-
-    from mcap.reader import make_reader
     from std_msgs.msg import String
 
     from swingfree_ros.flight_recorder import FlightRecorder
