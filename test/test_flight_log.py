@@ -32,7 +32,7 @@ TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_lo
 
 
 # The perturbed flight's mocap. A busy machine perturbs a clean flight too (its swing
-# matched the prediction to only 2.2 deg rms with a busy loop beside it), so each
+# matched the prediction to only 1.7-2.9 deg rms with a busy loop beside it), so each
 # perturbation is set to stand well clear of that: 3 cm on both markers is about 4 deg of
 # swing noise on the 0.62 m cable, and 10 dropouts in a row (0.1 s stale) have p ~ 6e-6.
 NOISE_STD = 0.03  # [m] per axis

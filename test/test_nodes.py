@@ -83,9 +83,10 @@ def test_a_start_pose_plans_without_flying(system):
     probe, _, _ = system
     before = held_setpoint(probe)
     flights = len(probe.events('flying'))
-    path = probe.plan((0.0, 0.0, 1.0), start=(-1.5, 1.5, 0.8))
+    start = (-1.5, 1.5, 0.8)
+    path = probe.plan((0.0, 0.0, 1.0), start=start)
     first = path.poses[0].pose.position
-    assert (first.x, first.y, first.z) == (-1.5, 1.5, 0.8) and len(path.poses) > 50
+    assert (first.x, first.y, first.z) == start and len(path.poses) > 50
     probe.spin_for(0.3)
     assert len(probe.events('flying')) == flights
     # Not flown: the setpoint stays at the goal it held and does not head for the requested
@@ -93,9 +94,8 @@ def test_a_start_pose_plans_without_flying(system):
     # by millimetres on a machine that kept up, by 2.6 cm once after a flight slowed down by
     # a spinning process beside it.
     held = probe.setpoints[-1][2]
-    start = np.array([-1.5, 1.5, 0.8])
-    assert np.linalg.norm(held - before) < 0.1, (held, before)
-    assert np.linalg.norm(held - start) > np.linalg.norm(before - start) - 0.1, (held, before)
+    assert math.dist(held, before) < 0.1, (held, before)
+    assert math.dist(held, start) > math.dist(before, start) - 0.1, (held, before)
 
 
 BAD_REQUESTS = {
