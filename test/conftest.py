@@ -53,3 +53,15 @@ def compiled_solvers():
     # (signatures the core's own tests need not all call).
     GreedyPlanner(ValueFunction([-1.0, -1.0, -1.0, -1.0]), settle_s=1.2,
                   min_time_s=12.0).warm_up()
+
+
+def pytest_collection_modifyitems(config, items):
+    """A test that talks DDS must be marked ``serial``: `make test` runs the unmarked ones
+    two at a time, and a node beside a busy worker misses ticks that its test counts."""
+    for item in items:
+        talks_dds = 'ros' in getattr(item, 'fixturenames', ()) or \
+            any(name in vars(item.module) for name in ('rclpy', 'NodeProcess'))
+        if talks_dds and item.get_closest_marker('serial') is None:
+            raise pytest.UsageError(
+                f'{item.nodeid} starts ROS nodes or DDS participants: mark its module with '
+                '`pytestmark = pytest.mark.serial`')

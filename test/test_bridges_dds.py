@@ -29,14 +29,14 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from swingfree_core.bridges.frames import enu_to_ned
 from swingfree_ros.conversions import make_setpoint
 
-pytestmark = pytest.mark.timeout(240)
+pytestmark = [pytest.mark.serial, pytest.mark.timeout(240)]
 RATE = 50.0
 TIMEOUT, HOLD = 0.2, 0.6  # the bridges' setpoint_timeout and hold_after_loss in these tests
 
 
 @pytest.fixture(scope='module')
-def message_env(tmp_path_factory):
-    return message_environment(tmp_path_factory.mktemp('interfaces'))
+def message_env():
+    return message_environment()
 
 
 def circle(t: float):

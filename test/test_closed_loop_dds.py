@@ -13,6 +13,8 @@ from ros_harness import NodeProcess, Probe, max_setpoint_speed
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
+pytestmark = pytest.mark.serial
+
 HOME = (-1.0, -1.0, 1.0)
 GOAL = (1.0, 0.5, 1.2)
 

@@ -159,6 +159,7 @@ def test_a_plan_handed_over_ahead_takes_over_at_its_time_zero():
     assert sup.plan_id == fourth
 
 
+@pytest.mark.serial  # a real-time loop, timed: not beside another busy worker
 def test_delayed_ticks_never_stretch_the_flight():
     """Ticks are delayed at random by up to 2.5 periods: every setpoint is the plan at the
     elapsed time, the phase of the ticks does not drift, and the flight ends on time."""

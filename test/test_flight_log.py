@@ -27,6 +27,8 @@ from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
 from swingfree_core.logs.reader import read_flight_log
 from swingfree_core.logs.records import LogError
 
+pytestmark = pytest.mark.serial
+
 TOPICS = {'vehicle/pose', 'load/pose', 'setpoint', 'planned_path', 'predicted_load_path',
           'status', 'swing/estimate', 'markers'}
 

@@ -13,10 +13,13 @@ import random
 import time
 
 import numpy as np
+import pytest
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.srv import GetPlan
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import STREAM_STALL_S, NodeProcess, Probe
+
+pytestmark = pytest.mark.serial
 
 FUZZ_S = float(os.environ.get('SWINGFREE_FUZZ_SECONDS', '12'))
 SPEED = 2.5                  # max_setpoint_speed for this run [m/s]

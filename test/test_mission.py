@@ -13,6 +13,8 @@ from swingfree_core.errors import SwingfreeError
 from swingfree_core.flight.geofence import check_finite
 from swingfree_ros.mission import waiting_for_mocap
 
+pytestmark = pytest.mark.serial
+
 
 def _refusal(estimator: MocapStateEstimator, now: float) -> str:
     with pytest.raises(StateUnavailable) as caught:

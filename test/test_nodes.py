@@ -10,6 +10,8 @@ from ros_harness import STREAM_STALL_S, NodeProcess, Probe
 
 from swingfree_ros.runner import spin_until
 
+pytestmark = pytest.mark.serial
+
 HOME = (-1.0, -1.0, 1.0)
 
 

@@ -14,6 +14,8 @@ from rclpy.serialization import deserialize_message
 
 from swingfree_ros.pose_intake import PoseIntake
 
+pytestmark = pytest.mark.serial
+
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 

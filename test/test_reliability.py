@@ -11,6 +11,8 @@ from rclpy.qos import qos_profile_sensor_data
 from ros_harness import NodeProcess, Probe, max_setpoint_speed
 from rosbags.highlevel import AnyReader
 
+pytestmark = pytest.mark.serial
+
 HOME = (-1.0, -1.0, 1.0)
 
 

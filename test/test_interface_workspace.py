@@ -1,0 +1,25 @@
+"""The autopilots' message packages that the bridge tests fly against: built (or found in the
+user's sourced workspace) and importable with what the bridges use. Built here, in the
+parallel part of `make test`, so that the bridge tests, which run alone, find them built."""
+
+import subprocess
+import sys
+
+from interface_workspace import message_environment
+
+USED = ('from px4_msgs.msg import OffboardControlMode, TrajectorySetpoint\n'
+        'from crazyflie_interfaces.msg import FullState\n'
+        'from crazyflie_interfaces.srv import NotifySetpointsStop\n'
+        'print(TrajectorySetpoint().position, FullState().pose.position.x)\n')
+
+
+def test_the_message_packages_build_and_import():
+    env = message_environment()
+    out = subprocess.run([sys.executable, '-c', USED], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ['[0.', '0.', '0.]', '0.0'], out.stdout
+
+
+def test_a_second_call_finds_the_build_and_gives_the_same_environment():
+    assert message_environment() == message_environment()
