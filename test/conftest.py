@@ -57,7 +57,7 @@ def compiled_solvers():
 
 def pytest_collection_modifyitems(config, items):
     """A test that talks DDS must be marked ``serial``: `make test` runs the unmarked ones
-    two at a time, and a node beside a busy worker misses ticks that its test counts."""
+    in parallel, and a node beside a busy worker misses ticks that its test counts."""
     for item in items:
         module = vars(getattr(item, 'module', None) or object)
         talks_dds = 'ros' in getattr(item, 'fixturenames', ()) or \
