@@ -59,9 +59,10 @@ def pytest_collection_modifyitems(config, items):
     """A test that talks DDS must be marked ``serial``: `make test` runs the unmarked ones
     in parallel, and a node beside a busy worker misses ticks that its test counts."""
     for item in items:
-        module = vars(getattr(item, 'module', None) or object)
+        module = getattr(item, 'module', None)
+        imported = vars(module) if module is not None else {}
         talks_dds = 'ros' in getattr(item, 'fixturenames', ()) or \
-            any(name in module for name in ('rclpy', 'NodeProcess'))
+            any(name in imported for name in ('rclpy', 'NodeProcess'))
         if talks_dds and item.get_closest_marker('serial') is None:
             raise pytest.UsageError(
                 f'{item.nodeid} starts ROS nodes or DDS participants: mark its module with '

@@ -2,10 +2,12 @@
 user's sourced workspace) and importable with what the bridges use. Built here, in the
 parallel part of `make test`, so that the bridge tests, which run alone, find them built."""
 
+import importlib.util
 import subprocess
 import sys
 
-from interface_workspace import message_environment
+import pytest
+from interface_workspace import CACHE, PACKAGES, _key, message_environment
 
 USED = ('from px4_msgs.msg import OffboardControlMode, TrajectorySetpoint\n'
         'from crazyflie_interfaces.msg import FullState\n'
@@ -21,5 +23,12 @@ def test_the_message_packages_build_and_import():
     assert out.stdout.split() == ['[0.', '0.', '0.]', '0.0'], out.stdout
 
 
-def test_a_second_call_finds_the_build_and_gives_the_same_environment():
-    assert message_environment() == message_environment()
+def test_a_second_call_finds_the_build_and_does_not_build_again():
+    env = message_environment()
+    if all(importlib.util.find_spec(p) is not None for p in PACKAGES):
+        pytest.skip("the user's sourced workspace provides the packages: nothing is built")
+    work = CACHE / _key()
+    assert str(work / 'install') in env['PYTHONPATH']
+    built = (work / 'built').stat().st_mtime_ns
+    assert message_environment() == env
+    assert (work / 'built').stat().st_mtime_ns == built
