@@ -52,9 +52,14 @@ def test_a_planned_flight_arrives_on_time_at_50_hz(system):
     assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     arrived = probe.last_status(state='arrived')
     flying = probe.last_status(state='flying', plan_id=arrived['plan_id'])
-    # The flight lasts as long as the plan, whatever the ticks did.
-    assert arrived['stamp'] - flying['plan_start'] == pytest.approx(
-        arrived['plan_duration'], abs=0.05)
+    # The flight lasts as long as the plan, whatever the ticks did: the arrival is told by
+    # the first tick at or past the plan's end (its setpoint has the same stamp), however
+    # late that tick came on a busy machine, and the tick before it was still short of it.
+    end = flying['plan_start'] + arrived['plan_duration']
+    assert probe.spin_until(
+        lambda: any(s[1] >= arrived['stamp'] - 1e-5 for s in probe.setpoints), 5.0)
+    before = max(s[1] for s in probe.setpoints if s[1] < arrived['stamp'] - 1e-5)
+    assert before < end - 1e-5 and end <= arrived['stamp'] + 1e-5 < end + STREAM_STALL_S
     flight = [s for s in probe.setpoints[n0:] if 0 < s[5] < arrived['plan_duration']]
     offsets = np.array([s[1] - s[5] for s in flight])  # stamp - time_from_start = t0
     assert np.ptp(offsets) < 2e-3
