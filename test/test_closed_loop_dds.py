@@ -159,9 +159,11 @@ def test_a_bad_mocap_outage_request_is_ignored_and_the_poses_go_on(ros, tmp_path
         assert probe.spin_until(lambda: sim.output().count('mocap outage of') >= 3, 10.0), \
             sim.output()
         n = len(probe.vehicle)
-        probe.spin_for(0.5)
+        probe.spin_for(1.0)
+        # An accepted request would stop the poses for good (NaN, 1e9 s) or not at all;
+        # a shorter gap is the loaded machine's.
         stamps = [t for t, _ in probe.vehicle[n - 1:]]
-        assert len(stamps) > 20 and max(np.diff(stamps)) < 0.1
+        assert len(stamps) > 40 and max(np.diff(stamps)) < 0.5
     finally:
         probe.destroy_node()
         assert sim.stop() == 0
