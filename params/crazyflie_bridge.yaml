@@ -10,6 +10,8 @@ swingfree_crazyflie_bridge:
     setpoint_timeout: 0.2
     # hold the last position this long after the stream stops, then send nothing so the autopilot's failsafe acts [s]
     hold_after_loss: 1.0
+    # SCHED_FIFO priority of the watchdog thread, 1-99, where the system permits it (else a warning and normal priority); 0: normal scheduling
+    thread_priority: 0
     # name of the Crazyflie in Crazyswarm2's crazyflies.yaml (topics '/<name>/cmd_full_state'), or 'all'
     crazyflie: cf231
     # heading to hold: degrees from the world x axis, counterclockwise

@@ -10,6 +10,8 @@ swingfree_px4_bridge:
     setpoint_timeout: 0.2
     # hold the last position this long after the stream stops, then send nothing so the autopilot's failsafe acts [s]
     hold_after_loss: 1.0
+    # SCHED_FIFO priority of the watchdog thread, 1-99, where the system permits it (else a warning and normal priority); 0: normal scheduling
+    thread_priority: 0
     # topic prefix of PX4's inputs, e.g. '/px4_1/fmu/in' for the second vehicle of a multi-vehicle setup
     fmu_prefix: /fmu/in
     # rate of the OffboardControlMode keep-alive; PX4 needs more than 2 Hz [Hz]

@@ -19,3 +19,4 @@ swingfree_sim_vehicle:
     kd: 7.0                               # 1/s
     lag: 0.03                             # s
     max_accel: 6.0                        # m/s^2
+    thread_priority: 0                    # SCHED_FIFO priority of the physics and mocap thread; 0 = normal scheduling

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from .errors import ConfigError
 
-__all__ = ['Param', 'validate', 'unknown_names', 'defaults_of']
+__all__ = ['Param', 'validate', 'unknown_names', 'defaults_of', 'thread_priority']
 
 
 @dataclass(frozen=True)
@@ -80,6 +80,14 @@ class Param:
             raise ConfigError(f'parameter {name!r} = {value:g} is out of range: {what} must be '
                               f'{self.range_text()} ({self.description})')
         return value
+
+
+def thread_priority(default: int, loop: str) -> Param:
+    """The SCHED_FIFO priority of a node's fixed-rate ``loop`` thread (1-99; 0: the normal
+    scheduler)."""
+    return Param(default, f'SCHED_FIFO priority of the {loop} thread, 1-99, where the system '
+                          'permits it (else a warning and normal priority); 0: normal '
+                          'scheduling', 'int', minimum=0, maximum=99)
 
 
 def defaults_of(spec: dict[str, Param]) -> dict:

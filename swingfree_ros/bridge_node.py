@@ -26,7 +26,7 @@ from swingfree_core.errors import SwingfreeError
 from .conversions import setpoint_fields
 from .params import declare_parameters
 from .runner import run_node
-from .stream import FixedRateLoop
+from .stream import FixedRateLoop, log_scheduling
 
 __all__ = ['SetpointBridge', 'import_messages', 'run_bridge']
 
@@ -64,11 +64,13 @@ class SetpointBridge(Node):
         self.status_pub = self.create_publisher(String, 'bridge/status', STATUS_QOS)
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
         self.create_timer(1.0, self._publish_status)
-        self.watchdog = FixedRateLoop(1.0 / self.p['rate_hz'], self._on_tick, f'{name}-watchdog')
+        self.watchdog = FixedRateLoop(1.0 / self.p['rate_hz'], self._on_tick, f'{name}-watchdog',
+                                      self.p['thread_priority'])
 
     def start(self) -> None:
         """Start the watchdog; subclasses call it once their publishers exist."""
         self.watchdog.start()
+        log_scheduling(self.watchdog, self.get_logger(), 'watchdog')
         self._publish_status()
 
     def now(self) -> float:
@@ -146,6 +148,7 @@ class SetpointBridge(Node):
             status = {'state': relay.state, 'received': relay.received, 'sent': self.sent,
                       'refused': relay.refused + self.refused_frames,
                       'held_ticks': relay.held_ticks, 'missed_ticks': self.watchdog.missed,
+                      'priority': self.watchdog.priority,
                       **self.status_extra()}
         self.status_pub.publish(String(data=json.dumps(status)))
 

@@ -48,7 +48,7 @@ from .flight_view import FlightView
 from .params import declare_parameters, resolve_psi_file
 from .pose_intake import PoseIntake
 from .runner import UnexpectedErrors, run_node
-from .stream import FixedRateLoop
+from .stream import FixedRateLoop, log_scheduling
 
 __all__ = ['PlannerNode', 'main']
 
@@ -147,8 +147,11 @@ class PlannerNode(Node):
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines: a plan being computed in the
         # service callback cannot hold it back, and a late tick never shifts the next one.
-        self.stream = FixedRateLoop(1.0 / self.rate_hz, self._on_tick, 'setpoint-stream')
+        # Under SCHED_FIFO the rest of a busy machine cannot delay it either.
+        self.stream = FixedRateLoop(1.0 / self.rate_hz, self._on_tick, 'setpoint-stream',
+                                    p['thread_priority'])
         self.stream.start()
+        log_scheduling(self.stream, self.get_logger(), 'setpoint stream')
         self.intake.start()
         if self.recorder.error:
             self._publish_status(StatusEvent(FlightState.IDLE, 0, 'flight logging disabled: '
@@ -276,7 +279,8 @@ class PlannerNode(Node):
                 'poses_refused_frame': self.rejected_frames, 'swing_filter': self.feedback.stats(),
                 'poses_refused_bounds': self.rejected_bounds,
                 'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed,
-                           'steps_limited': self.step_limit.limited}})
+                           'steps_limited': self.step_limit.limited,
+                           'priority': self.stream.priority}})
         self._publish_status(status)
 
     def _publish_status(self, status: StatusEvent) -> None:

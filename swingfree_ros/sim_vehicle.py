@@ -32,7 +32,7 @@ from swingfree_core.plants.quadrotor import vehicle_params
 from .conversions import seconds_to_stamp, setpoint_fields
 from .params import declare_parameters
 from .runner import run_node
-from .stream import FixedRateLoop
+from .stream import FixedRateLoop, log_scheduling
 
 __all__ = ['SimVehicleNode', 'main']
 
@@ -76,8 +76,10 @@ class SimVehicleNode(Node):
         self.started = self.last_time = self.now()
         # Physics and mocap on a fixed-rate thread of their own: an executor timer at 1000 Hz
         # costs more in rclpy's executor than in the simulation itself.
-        self.loop = FixedRateLoop(1.0 / p['mocap_rate_hz'], self._on_tick, 'mocap')
+        self.loop = FixedRateLoop(1.0 / p['mocap_rate_hz'], self._on_tick, 'mocap',
+                                  p['thread_priority'])
         self.loop.start()
+        log_scheduling(self.loop, self.get_logger(), 'physics and mocap loop')
         self.get_logger().info(f"simulated vehicle ({p['physics']} physics) at "
                                f"{p['initial_position']}, cable {p['cable_length']} m, mocap "
                                f"{p['mocap_rate_hz']} Hz")

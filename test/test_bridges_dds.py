@@ -24,6 +24,7 @@ import pytest
 import rclpy
 from interface_workspace import message_environment
 from ros_harness import BIN, Echo, NodeProcess
+from scheduling import fifo_permitted, fifo_threads
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core.bridges.frames import enu_to_ned
@@ -154,6 +155,9 @@ def test_px4_bridge_forwards_keeps_alive_holds_then_goes_quiet(ros, message_env,
                                       for s in statuses(echo, status_topic)), 10.0), \
             bridge.output()
         quiet_from = time.monotonic()
+        # By default the watchdog is left to the normal scheduler.
+        assert statuses(echo, status_topic)[-1]['priority'] == 0
+        assert fifo_threads(bridge.proc.pid) == []
         assert wait_until(lambda: False, 0.6) is False  # listen for 0.6 s of silence
         msgs = echo.messages(sp_topic, since=t_begin)
         streamed = [m for m in msgs if m['t'] <= t_stop + 0.05]
@@ -263,8 +267,8 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
         cleanup.callback(server.stop)
         bridge = NodeProcess('crazyflie_bridge', ns, {
             'crazyflie': name, 'setpoint_timeout': TIMEOUT, 'hold_after_loss': HOLD,
-            'yaw_deg': 90.0, 'remain_valid_ms': 250}, log_path=tmp_path / 'bridge.log',
-            env=message_env)
+            'yaw_deg': 90.0, 'remain_valid_ms': 250, 'thread_priority': 60},
+            log_path=tmp_path / 'bridge.log', env=message_env)
         cleanup.callback(bridge.stop)
         feeder = Feeder(ns)
         cleanup.callback(feeder.destroy)
@@ -299,6 +303,10 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
             and [m['msg']['twist']['linear'][k] for k in 'xyz'] == [0.0, 0.0, 0.0]
             for m in held)
         assert held[-1]['t'] - t_stop < TIMEOUT + HOLD + 0.3
+        # thread_priority 60: the watchdog's thread, and no other, under SCHED_FIFO
+        priority = 60 if fifo_permitted(60) else 0
+        assert fifo_threads(bridge.proc.pid) == ([priority] if priority else [])
+        assert statuses(echo, f'{ns}/bridge/status')[-1]['priority'] == priority
         # Stopping the bridge while it streams hands back to the high-level commander too.
         feeder.stream(0.5)
         assert bridge.stop() == 0

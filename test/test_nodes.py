@@ -7,6 +7,7 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import qos_profile_sensor_data
 from ros_harness import STREAM_STALL_S, NodeProcess, Probe
+from scheduling import fifo_permitted, fifo_threads
 
 from swingfree_ros.runner import spin_until
 
@@ -27,6 +28,39 @@ def system(ros, tmp_path_factory):
     probe.destroy_node()
     sim.stop()
     assert planner.stop() == 0, planner.output()
+
+
+def test_by_default_every_thread_is_left_to_the_normal_scheduler(system):
+    probe, planner, sim = system
+    assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 5.0)
+    assert probe.last_status(heartbeat=True)['stream']['priority'] == 0
+    assert fifo_threads(planner.proc.pid) == [] and fifo_threads(sim.proc.pid) == []
+    assert 'SCHED_FIFO' not in planner.output()
+
+
+def test_thread_priority_puts_the_setpoint_stream_alone_under_sched_fifo(ros, tmp_path):
+    sim = NodeProcess('sim_vehicle', '/rt', {'initial_position': HOME}, tmp_path / 'sim.log')
+    planner = NodeProcess('planner_node', '/rt', {'thread_priority': 70},
+                          tmp_path / 'planner.log')
+    probe = Probe('/rt', poses=False)
+    try:
+        assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 20.0), \
+            planner.output()
+        stream = probe.last_status(heartbeat=True)['stream']
+        if fifo_permitted(70):
+            assert fifo_threads(planner.proc.pid) == [70]  # one thread: the stream's
+            assert stream['priority'] == 70
+            assert 'setpoint stream: SCHED_FIFO priority 70' in planner.output()
+        else:
+            assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
+            assert 'setpoint stream at normal priority: SCHED_FIFO priority 70 refused' in \
+                planner.output()
+        assert probe.spin_until(lambda: len(probe.setpoints) > 25, 5.0)  # and it streams
+        assert fifo_threads(sim.proc.pid) == []
+    finally:
+        probe.destroy_node()
+        sim.stop()
+        assert planner.stop() == 0, planner.output()
 
 
 def positions(setpoints):

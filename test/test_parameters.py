@@ -38,6 +38,9 @@ def test_the_defaults_are_valid(spec):
     ('frame_id', 3, r"'frame_id' must be a string"),
     ('psi_trial', -1, r"'psi_trial' must be 'mean' or a trial index"),
     ('psi_trial', 'last', r"'psi_trial' must be 'mean' or a trial index"),
+    ('thread_priority', 100, r"'thread_priority' = 100 is out of range: it must be from 0 to 99"),
+    ('thread_priority', -1, r"'thread_priority' = -1 is out of range"),
+    ('thread_priority', 2.5, r"'thread_priority' must be an integer"),
 ])
 def test_a_bad_value_names_the_parameter_and_its_range(name, value, message):
     with pytest.raises(ConfigError, match=message):

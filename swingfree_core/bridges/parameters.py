@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from .. import defaults as d
-from ..parameter_specs import Param
+from ..parameter_specs import Param, thread_priority
 
 __all__ = ['PX4_BRIDGE_PARAMETERS', 'CRAZYFLIE_BRIDGE_PARAMETERS']
 
@@ -21,6 +21,7 @@ _COMMON = {
     'hold_after_loss': Param(1.0, "hold the last position this long after the stream stops, "
                                   "then send nothing so the autopilot's failsafe acts [s]",
                              minimum=0.0, maximum=600.0),
+    'thread_priority': thread_priority(0, 'watchdog'),
 }
 
 PX4_BRIDGE_PARAMETERS = dict(_COMMON, **{

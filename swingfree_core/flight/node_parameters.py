@@ -10,7 +10,7 @@ from __future__ import annotations
 from .. import defaults as d
 from ..dynamics.planning_models import PLANNING_MODEL_NAMES
 from ..dynamics.vehicle import TrackingGains
-from ..parameter_specs import Param
+from ..parameter_specs import Param, thread_priority
 
 __all__ = ['PLANNER_PARAMETERS', 'SIM_VEHICLE_PARAMETERS']
 
@@ -99,6 +99,7 @@ PLANNER_PARAMETERS = {
     'max_setpoint_speed': Param(4.0, 'plans faster than this are refused, and no setpoint moves '
                                      'more than this / rate_hz from the last one [m/s]',
                                 minimum=0.05, maximum=50.0),
+    'thread_priority': thread_priority(0, 'setpoint stream'),
 }
 
 SIM_VEHICLE_PARAMETERS = {
@@ -140,4 +141,5 @@ SIM_VEHICLE_PARAMETERS = {
     'max_accel': Param(TrackingGains.max_accel, 'point physics: per-axis limit of the '
                                                 'commanded acceleration [m/s^2]',
                        minimum=0.01, maximum=100.0),
+    'thread_priority': thread_priority(0, 'physics and mocap'),
 }
