@@ -23,6 +23,8 @@
   <exec_depend>python3-numba</exec_depend>
   <!-- the minimum-time approach's cone programs -->
   <exec_depend>python3-clarabel-pip</exec_depend>
+  <!-- the nodes keep BLAS on one thread -->
+  <exec_depend>python3-threadpoolctl</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>

@@ -22,7 +22,7 @@ setup(
     # that a ROS install provides; test/test_install_metadata.py keeps the two in step.
     install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'mcap', 'mcap-ros2-support',
                       'lz4', 'zstandard', 'matplotlib', 'tqdm', 'mujoco', 'numba',
-                      'clarabel'],
+                      'clarabel', 'threadpoolctl'],
     zip_safe=True,
     maintainer='swingfree maintainers',
     maintainer_email='maintainers@swingfree.invalid',

@@ -31,4 +31,4 @@ swingfree_planner:
     cable_tolerance: 0.4      # refuse to plan (abort in flight) when mocap puts the load this fraction off cable_length
     marker_rate_hz: 20.0      # Hz, the markers topic for Foxglove or RViz; 0 = none
     max_setpoint_speed: 4.0   # m/s, faster plans are refused; no setpoint moves more per tick / rate_hz
-    thread_priority: 0        # SCHED_FIFO priority of the setpoint stream's thread, 1-99 (needs rtprio permission, else a warning); 0 = normal scheduling
+    thread_priority: 50       # SCHED_FIFO priority of the setpoint stream's thread, 1-99 (needs rtprio permission, else a warning); 0 = normal scheduling

@@ -4,6 +4,7 @@ and waiting on messages with a deadline."""
 from __future__ import annotations
 
 import gc
+import os
 import signal
 import sys
 import threading
@@ -13,8 +14,25 @@ import traceback
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from threadpoolctl import threadpool_info, threadpool_limits
 
-__all__ = ['run_node', 'spin_until', 'UnexpectedErrors']
+__all__ = ['run_node', 'spin_until', 'UnexpectedErrors', 'single_threaded_blas']
+
+
+def single_threaded_blas() -> int:
+    """Limit every BLAS loaded in this process (numpy's and scipy's OpenBLAS) to one thread;
+    the largest thread count left (1, or 0 when none is loaded).
+
+    A node's linear algebra is on matrices of a few rows (the swing filter's, each tick). A
+    BLAS that splits such a product over its threads gains nothing, and the caller spin-waits
+    for the workers: with two planners and two simulators filling a 2-core machine the
+    planners' streams missed 13.6% of their ticks with BLAS on every core, 0.9% on one thread
+    (``bench/stream_priority.py``, docs/benchmarks.md).
+    """
+    threadpool_limits(limits=1, user_api='blas')  # those loaded already
+    os.environ['OPENBLAS_NUM_THREADS'] = '1'  # and one loaded later reads it when it loads
+    return max((info['num_threads'] for info in threadpool_info()
+                if info['user_api'] == 'blas'), default=0)
 
 
 def run_node(make_node, name: str, args: list[str] | None = None,
@@ -31,6 +49,7 @@ def run_node(make_node, name: str, args: list[str] | None = None,
     and finishes its log, and only after that is the context shut down.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    single_threaded_blas()  # before the node's threads start
     try:
         node = make_node()
     except fatal as exc:

@@ -18,7 +18,7 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'pyyaml': 'python3
           'lz4': 'python3-lz4', 'zstandard': 'python3-zstandard',
           'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm',
           'mujoco': 'python3-mujoco', 'numba': 'python3-numba',
-          'clarabel': 'python3-clarabel-pip'}
+          'clarabel': 'python3-clarabel-pip', 'threadpoolctl': 'python3-threadpoolctl'}
 ROS_WHEELS = {'ros-jazzy-rclpy': {'rclpy', 'rcl_interfaces', 'builtin_interfaces'},
               'ros-jazzy-common-interfaces': {'std_msgs', 'geometry_msgs', 'nav_msgs',
                                               'trajectory_msgs', 'sensor_msgs',

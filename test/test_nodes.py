@@ -30,31 +30,42 @@ def system(ros, tmp_path_factory):
     assert planner.stop() == 0, planner.output()
 
 
-def test_by_default_every_thread_is_left_to_the_normal_scheduler(system):
+def test_by_default_the_setpoint_stream_alone_runs_under_sched_fifo_where_permitted(system):
     probe, planner, sim = system
     assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 5.0)
-    assert probe.last_status(heartbeat=True)['stream']['priority'] == 0
-    assert fifo_threads(planner.proc.pid) == [] and fifo_threads(sim.proc.pid) == []
-    assert 'SCHED_FIFO' not in planner.output()
+    stream = probe.last_status(heartbeat=True)['stream']
+    if fifo_permitted(50):  # the default thread_priority
+        assert fifo_threads(planner.proc.pid) == [50]  # one thread: the stream's
+        assert stream['priority'] == 50
+        assert 'setpoint stream: SCHED_FIFO priority 50' in planner.output()
+    else:
+        assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
+        assert 'setpoint stream at normal priority: SCHED_FIFO priority 50 refused' in \
+            planner.output()
+    assert fifo_threads(sim.proc.pid) == []  # a simulator asks for none by default
 
 
-def test_thread_priority_puts_the_setpoint_stream_alone_under_sched_fifo(ros, tmp_path):
+@pytest.mark.parametrize('priority', [0, 70])
+def test_thread_priority_sets_the_streams_scheduling(ros, tmp_path, priority):
     sim = NodeProcess('sim_vehicle', '/rt', {'initial_position': HOME}, tmp_path / 'sim.log')
-    planner = NodeProcess('planner_node', '/rt', {'thread_priority': 70},
+    planner = NodeProcess('planner_node', '/rt', {'thread_priority': priority},
                           tmp_path / 'planner.log')
     probe = Probe('/rt', poses=False)
     try:
         assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 20.0), \
             planner.output()
         stream = probe.last_status(heartbeat=True)['stream']
-        if fifo_permitted(70):
-            assert fifo_threads(planner.proc.pid) == [70]  # one thread: the stream's
-            assert stream['priority'] == 70
-            assert 'setpoint stream: SCHED_FIFO priority 70' in planner.output()
-        else:
+        if priority and fifo_permitted(priority):
+            assert fifo_threads(planner.proc.pid) == [priority]  # one thread: the stream's
+            assert stream['priority'] == priority
+            assert f'setpoint stream: SCHED_FIFO priority {priority}' in planner.output()
+        elif priority:
             assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
-            assert 'setpoint stream at normal priority: SCHED_FIFO priority 70 refused' in \
-                planner.output()
+            assert f'setpoint stream at normal priority: SCHED_FIFO priority {priority} ' \
+                'refused' in planner.output()
+        else:  # 0: the normal scheduler, and nothing said of it
+            assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
+            assert 'SCHED_FIFO' not in planner.output()
         assert probe.spin_until(lambda: len(probe.setpoints) > 25, 5.0)  # and it streams
         assert fifo_threads(sim.proc.pid) == []
     finally:

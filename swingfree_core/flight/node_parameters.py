@@ -99,7 +99,7 @@ PLANNER_PARAMETERS = {
     'max_setpoint_speed': Param(4.0, 'plans faster than this are refused, and no setpoint moves '
                                      'more than this / rate_hz from the last one [m/s]',
                                 minimum=0.05, maximum=50.0),
-    'thread_priority': thread_priority(0, 'setpoint stream'),
+    'thread_priority': thread_priority(50, 'setpoint stream'),
 }
 
 SIM_VEHICLE_PARAMETERS = {
