@@ -145,9 +145,8 @@ class PlannerNode(Node):
                        'swing/estimate': self.estimate_pub.topic_name,
                        'markers': self.view.start(self, p['marker_rate_hz'], self.recorder)}
         self.create_timer(1.0, self._on_heartbeat)
-        # The stream has its own thread with absolute deadlines: a plan being computed in the
-        # service callback cannot hold it back, and a late tick never shifts the next one.
-        # Under SCHED_FIFO the rest of a busy machine cannot delay it either.
+        # The stream has its own thread with absolute deadlines (SCHED_FIFO where permitted):
+        # a plan computed in the service callback cannot hold it back, nor can other programs.
         self.stream = FixedRateLoop(1.0 / self.rate_hz, self._on_tick, 'setpoint-stream',
                                     p['thread_priority'])
         self.stream.start()

@@ -73,7 +73,7 @@ class FixedRateLoop:
             return f'{what}: SCHED_FIFO priority {self.priority}'
         return (f'{what} at normal priority: SCHED_FIFO priority {self.requested_priority} '
                 f'refused ({self.priority_error}); allow it with an rtprio limit (README, '
-                f'"Real-time scheduling"), or set thread_priority to 0')
+                '"Real-time scheduling"), or set thread_priority to 0')
 
     def rate_warning(self) -> str | None:
         """A one-line warning when more than :data:`WARN_MISSED_SHARE` of the ticks due since
