@@ -30,18 +30,26 @@ def system(ros, tmp_path_factory):
     assert planner.stop() == 0, planner.output()
 
 
+def assert_stream_scheduling(planner: NodeProcess, stream: dict, priority: int) -> None:
+    """The planner asked for ``priority`` (0: none): its stream's thread alone runs under
+    SCHED_FIFO at it where the kernel permits, with the matching heartbeat and log line."""
+    if priority and fifo_permitted(priority):
+        assert fifo_threads(planner.proc.pid) == [priority]  # one thread: the stream's
+        assert stream['priority'] == priority
+        assert f'setpoint stream: SCHED_FIFO priority {priority}' in planner.output()
+        return
+    assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
+    if priority:
+        assert f'setpoint stream at normal priority: SCHED_FIFO priority {priority} ' \
+            'refused' in planner.output()
+    else:  # 0: the normal scheduler, and nothing said of it
+        assert 'SCHED_FIFO' not in planner.output()
+
+
 def test_by_default_the_setpoint_stream_alone_runs_under_sched_fifo_where_permitted(system):
     probe, planner, sim = system
     assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 5.0)
-    stream = probe.last_status(heartbeat=True)['stream']
-    if fifo_permitted(50):  # the default thread_priority
-        assert fifo_threads(planner.proc.pid) == [50]  # one thread: the stream's
-        assert stream['priority'] == 50
-        assert 'setpoint stream: SCHED_FIFO priority 50' in planner.output()
-    else:
-        assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
-        assert 'setpoint stream at normal priority: SCHED_FIFO priority 50 refused' in \
-            planner.output()
+    assert_stream_scheduling(planner, probe.last_status(heartbeat=True)['stream'], 50)
     assert fifo_threads(sim.proc.pid) == []  # a simulator asks for none by default
 
 
@@ -54,18 +62,7 @@ def test_thread_priority_sets_the_streams_scheduling(ros, tmp_path, priority):
     try:
         assert probe.spin_until(lambda: probe.last_status(heartbeat=True) is not None, 20.0), \
             planner.output()
-        stream = probe.last_status(heartbeat=True)['stream']
-        if priority and fifo_permitted(priority):
-            assert fifo_threads(planner.proc.pid) == [priority]  # one thread: the stream's
-            assert stream['priority'] == priority
-            assert f'setpoint stream: SCHED_FIFO priority {priority}' in planner.output()
-        elif priority:
-            assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
-            assert f'setpoint stream at normal priority: SCHED_FIFO priority {priority} ' \
-                'refused' in planner.output()
-        else:  # 0: the normal scheduler, and nothing said of it
-            assert fifo_threads(planner.proc.pid) == [] and stream['priority'] == 0
-            assert 'SCHED_FIFO' not in planner.output()
+        assert_stream_scheduling(planner, probe.last_status(heartbeat=True)['stream'], priority)
         assert probe.spin_until(lambda: len(probe.setpoints) > 25, 5.0)  # and it streams
         assert fifo_threads(sim.proc.pid) == []
     finally:
