@@ -1,6 +1,7 @@
 """What ``px4_bridge`` and ``crazyflie_bridge`` share: the ``setpoint`` subscription, the
-relay's forward / hold / stop timing (:mod:`swingfree_core.bridges.relay`), a status topic,
-and importing the autopilot's message package with one clear line when it is missing.
+relay's forward / hold / stop timing (:mod:`swingfree_core.bridges.relay`), a status topic
+and ``/diagnostics``, and importing the autopilot's message package with one clear line when
+it is missing.
 
 Each setpoint is forwarded from the subscription callback the moment it arrives, so the
 bridge adds no period of delay; a watchdog on its own thread (fixed-rate, absolute deadlines)
@@ -22,8 +23,10 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from swingfree_core.bridges.relay import FORWARDING, STOPPED, SetpointRelay
 from swingfree_core.errors import SwingfreeError
+from swingfree_core.flight.health import BridgeHealth
 
 from .conversions import setpoint_fields
+from .diagnostics import DiagnosticsPublisher
 from .params import declare_parameters
 from .runner import run_node
 from .stream import FixedRateLoop, log_scheduling
@@ -62,6 +65,7 @@ class SetpointBridge(Node):
         self.sent = 0
         self.refused_frames = 0
         self.status_pub = self.create_publisher(String, 'bridge/status', STATUS_QOS)
+        self.diagnostics = DiagnosticsPublisher(self, BridgeHealth())
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
         self.create_timer(1.0, self._publish_status)
         self.watchdog = FixedRateLoop(1.0 / self.p['rate_hz'], self._on_tick, f'{name}-watchdog',
@@ -151,6 +155,7 @@ class SetpointBridge(Node):
                       'priority': self.watchdog.priority,
                       **self.status_extra()}
         self.status_pub.publish(String(data=json.dumps(status)))
+        self.diagnostics.report(status)
 
     def destroy_node(self) -> None:
         self.watchdog.stop()

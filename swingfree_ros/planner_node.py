@@ -30,6 +30,7 @@ from swingfree_core.dynamics.state import STATE_DIM, LoadParams, P, V
 from swingfree_core.errors import ConfigError, SwingfreeError
 from swingfree_core.flight.events import FlightState, StatusEvent
 from swingfree_core.flight.geofence import Geofence, PlanningError, check_finite
+from swingfree_core.flight.health import PlannerHealth
 from swingfree_core.flight.node_parameters import PLANNER_PARAMETERS
 from swingfree_core.flight.plan import Setpoint, check_cable, plan_flight, predict
 from swingfree_core.flight.step_limit import StepLimit
@@ -43,6 +44,7 @@ from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
 
 from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
+from .diagnostics import DiagnosticsPublisher
 from .flight_recorder import FlightRecorder
 from .flight_view import FlightView
 from .params import declare_parameters, resolve_psi_file
@@ -86,8 +88,7 @@ class PlannerNode(Node):
         except ConfigError as exc:
             raise ConfigError(f"parameter 'action_step': {exc}") from None
         psi_file = resolve_psi_file(p['psi_file'])
-        # A bad parameter, file or trial raises a SwingfreeError: main() prints one line and
-        # exits with 2.
+        # A bad parameter, file or trial raises SwingfreeError: main() says so in one line.
         self.value = load_psi_file(psi_file, p['psi_trial'])
         self.planner = GreedyPlanner(self.value, grid,
                                      make_planning_model(p['planning_model'], self.load,
@@ -109,9 +110,9 @@ class PlannerNode(Node):
                                       self.cable_tolerance, p['mocap_noise_std'],
                                       self.step_limit.max_speed, p['swing_feedback_gain'])
         self.lock = threading.Lock()
-        self.rejected_frames = self.rejected_bounds = 0  # poses refused: frame, geofence
+        # Poses taken, and refused: in a wrong frame, outside the geofence.
+        self.poses_received = self.rejected_frames = self.rejected_bounds = 0
         self.mocap_margin = float(p['mocap_margin'])
-        self.poses_received = 0
         self._last_setpoint: Setpoint | None = None
         self._last_tick = 0.0  # node time of the last setpoint sent [s]
         self.unexpected = UnexpectedErrors(self.get_logger())
@@ -125,16 +126,16 @@ class PlannerNode(Node):
 
         # Poses bypass the executor (see pose_intake): at mocap rates it would cost more than
         # half a core and slow the setpoint stream.
-        self.intake = PoseIntake(self, PoseStamped, {'vehicle': 'vehicle/pose',
-                                                     'load': 'load/pose'},
-                                 qos_profile_sensor_data, self._on_pose,
-                                 on_error=self._on_intake_error)
+        self.intake = PoseIntake(
+            self, PoseStamped, {'vehicle': 'vehicle/pose', 'load': 'load/pose'},
+            qos_profile_sensor_data, self._on_pose, on_error=self._on_intake_error)
         self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
         self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
         self.estimate_pub = self.create_publisher(JointState, 'swing/estimate', 10)
         self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
+        self.diagnostics = DiagnosticsPublisher(self, PlannerHealth(self.mocap_timeout))
         # Logs carry the resolved names, as `ros2 bag record` writes them ('/quad1/setpoint').
         self.topics = {'vehicle/pose': self.intake.topic_names['vehicle'],
                        'load/pose': self.intake.topic_names['load'],
@@ -277,10 +278,9 @@ class PlannerNode(Node):
                 'mocap_wakes': self.intake.wakes, 'mocap_clock': self.estimator.clock.stats(),
                 'poses_refused_frame': self.rejected_frames, 'swing_filter': self.feedback.stats(),
                 'poses_refused_bounds': self.rejected_bounds,
-                'stream': {'ticks': self.stream.ticks, 'missed': self.stream.missed,
-                           'steps_limited': self.step_limit.limited,
-                           'priority': self.stream.priority}})
+                'stream': {**self.stream.stats(), 'steps_limited': self.step_limit.limited}})
         self._publish_status(status)
+        self.diagnostics.report(status.to_dict())
 
     def _publish_status(self, status: StatusEvent) -> None:
         msg = String(data=status.to_json())

@@ -75,6 +75,10 @@ class FixedRateLoop:
                 f'refused ({self.priority_error}); allow it with an rtprio limit (README, '
                 '"Real-time scheduling"), or set thread_priority to 0')
 
+    def stats(self) -> dict:
+        """Ticks run and missed since start, and the SCHED_FIFO priority in force."""
+        return {'ticks': self.ticks, 'missed': self.missed, 'priority': self.priority}
+
     def rate_warning(self) -> str | None:
         """A one-line warning when more than :data:`WARN_MISSED_SHARE` of the ticks due since
         the last call were missed (the process was not scheduled in time), else None."""

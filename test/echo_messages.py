@@ -30,6 +30,8 @@ def to_plain(msg):
         return [to_plain(v) for v in msg]
     if isinstance(msg, (np.floating, np.integer, np.bool_)):
         return msg.item()
+    if isinstance(msg, bytes):  # a `byte` field (a diagnostic level)
+        return list(msg)
     return msg
 
 

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path as PathMsg
 from nav_msgs.srv import GetPlan
@@ -28,6 +29,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from swingfree_core.dynamics.state import swing_angles_from_positions
 from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_ros.conversions import pose_position, setpoint_fields
+from swingfree_ros.diagnostics import DIAGNOSTICS_TOPIC
 from swingfree_ros.mission import refusal_reason, waiting_for_mocap
 from swingfree_ros.planner_node import LATCHED, STATUS_QOS
 from swingfree_ros.runner import spin_until
@@ -144,6 +146,32 @@ class Probe(Node):
         if poses:
             self.watch_poses()
         self.client = self.create_client(GetPlan, 'plan_to_waypoint')
+        # /diagnostics is one topic for every node: this namespace's statuses only.
+        self.diagnostics: list[dict] = []
+        self._diagnostics_prefix = namespace.strip('/') + '/' if namespace.strip('/') else ''
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 50)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            node, _, component = status.name.partition(': ')
+            if node.rpartition('/')[0] + '/' == self._diagnostics_prefix or (
+                    not self._diagnostics_prefix and '/' not in node):
+                self.diagnostics.append({
+                    'node': node.rpartition('/')[2], 'component': component,
+                    'level': status.level[0], 'message': status.message,
+                    'hardware_id': status.hardware_id,
+                    'values': {kv.key: kv.value for kv in status.values}})
+
+    def diagnostic(self, component: str, node: str = 'swingfree_planner', level=None,
+                   contains: str = '') -> dict | None:
+        """The latest status of ``node``'s ``component`` on /diagnostics, or of those at
+        ``level`` whose message holds ``contains``."""
+        for status in reversed(self.diagnostics):
+            if (status['node'] == node and status['component'] == component
+                    and (level is None or status['level'] == level)
+                    and contains in status['message']):
+                return status
+        return None
 
     def watch_poses(self, load: bool = True) -> None:
         """Record the mocap poses from now on: the vehicle's, and the load's unless not

@@ -111,6 +111,12 @@ def statuses(echo: Echo, topic: str) -> list[dict]:
     return [json.loads(m['msg']['data']) for m in echo.messages(topic)]
 
 
+def relay_diagnostics(echo: Echo, node: str) -> list[tuple[int, str]]:
+    """(level, message) of each ``relay`` status of ``node`` on /diagnostics, in order."""
+    return [(status['level'][0], status['message']) for m in echo.messages('/diagnostics')
+            for status in m['msg']['status'] if status['name'] == f'{node}: relay']
+
+
 def match_each(received: list[np.ndarray], expected: list[np.ndarray], tol: float) -> list[int]:
     """Index into ``expected`` of each received vector (in order), or -1 when none is within
     ``tol``."""
@@ -131,7 +137,8 @@ def test_px4_bridge_forwards_keeps_alive_holds_then_goes_quiet(ros, message_env,
     with ExitStack() as cleanup:
         echo = Echo({sp_topic: 'px4_msgs/msg/TrajectorySetpoint',
                      mode_topic: 'px4_msgs/msg/OffboardControlMode',
-                     f'{ns}/bridge/status': 'std_msgs/msg/String'}, message_env)
+                     f'{ns}/bridge/status': 'std_msgs/msg/String',
+                     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}, message_env)
         cleanup.callback(echo.stop)
         bridge = NodeProcess('px4_bridge', ns, {'fmu_prefix': prefix,
                                                 'setpoint_timeout': TIMEOUT,
@@ -155,6 +162,16 @@ def test_px4_bridge_forwards_keeps_alive_holds_then_goes_quiet(ros, message_env,
                                       for s in statuses(echo, status_topic)), 10.0), \
             bridge.output()
         quiet_from = time.monotonic()
+        # /diagnostics follows the relay: forwarding (a warning for the refused setpoints),
+        # holding, then an error once stopped.
+        assert wait_until(lambda: (relay_diagnostics(echo, 'px4t/swingfree_px4_bridge')
+                                   or [(0, '')])[-1][0] == 2, 5.0)
+        relay = relay_diagnostics(echo, 'px4t/swingfree_px4_bridge')
+        said = ['forwarding' if 'refused' in message else message.split(':')[0]
+                for _, message in relay]
+        assert said[-1] == 'stopped' and said.index('forwarding') \
+            < said.index("holding the last setpoint's position"), said
+        assert any(level == 1 and 'refused' in message for level, message in relay), relay
         # By default the watchdog is left to the normal scheduler.
         assert statuses(echo, status_topic)[-1]['priority'] == 0
         assert fifo_threads(bridge.proc.pid) == []
@@ -261,7 +278,8 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
     topic = f'/{name}/cmd_full_state'
     with ExitStack() as cleanup:
         echo = Echo({topic: 'crazyflie_interfaces/msg/FullState',
-                     f'{ns}/bridge/status': 'std_msgs/msg/String'}, message_env)
+                     f'{ns}/bridge/status': 'std_msgs/msg/String',
+                     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}, message_env)
         cleanup.callback(echo.stop)
         server = StopService(name, message_env)
         cleanup.callback(server.stop)
@@ -307,6 +325,13 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
         priority = 60 if fifo_permitted(60) else 0
         assert fifo_threads(bridge.proc.pid) == ([priority] if priority else [])
         assert statuses(echo, f'{ns}/bridge/status')[-1]['priority'] == priority
+        watchdog = [status for m in echo.messages('/diagnostics') for status in m['msg']['status']
+                    if status['name'] == 'cft/swingfree_crazyflie_bridge: watchdog']
+        assert watchdog and watchdog[-1]['hardware_id'] == 'cft'
+        assert {kv['key']: kv['value'] for kv in watchdog[-1]['values']}['scheduling'] == (
+            f'SCHED_FIFO {priority}' if priority else 'normal')
+        assert wait_until(lambda: (relay_diagnostics(  # stopped: handed back
+            echo, 'cft/swingfree_crazyflie_bridge') or [(0, '')])[-1][0] == 2, 5.0)
         # Stopping the bridge while it streams hands back to the high-level commander too.
         feeder.stream(0.5)
         assert bridge.stop() == 0

@@ -230,6 +230,9 @@ def test_the_closed_loop_aborts_to_a_hold_over_dds(ros, tmp_path, params, knock,
         probe.spin_for(0.5)
         assert math.dist(probe.setpoints[-1][2], held) < 1e-6
         assert planner.alive()
+        # /diagnostics: the flight warns, with the same reason.
+        assert probe.spin_until(lambda: probe.diagnostic('flight', level=1), 3.0)
+        assert probe.diagnostic('flight')['message'] == f"aborted: {aborted['reason']}"
     finally:
         probe.destroy_node()
         sim.stop()

@@ -337,6 +337,10 @@ def test_a_bad_log_dir_is_reported_and_flying_goes_on(ros, tmp_path, log_dir, re
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)  # mocap is flowing
         probe.plan((0.0, 0.0, 1.0))
         assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
+        # /diagnostics says it too, as an error of the flight log alone.
+        assert probe.spin_until(lambda: probe.diagnostic('flight log', level=2), 5.0)
+        assert reason in probe.diagnostic('flight log')['message']
+        assert probe.diagnostic('setpoint stream')['level'] in (0, 1)
     finally:
         probe.destroy_node()
         planner.stop()

@@ -22,7 +22,7 @@ ROSDEP = {'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'pyyaml': 'python3
 ROS_WHEELS = {'ros-jazzy-rclpy': {'rclpy', 'rcl_interfaces', 'builtin_interfaces'},
               'ros-jazzy-common-interfaces': {'std_msgs', 'geometry_msgs', 'nav_msgs',
                                               'trajectory_msgs', 'sensor_msgs',
-                                              'visualization_msgs'}}
+                                              'visualization_msgs', 'diagnostic_msgs'}}
 # Imported only by the bridges, from the user's workspace: in package.xml, not in requirements.
 BRIDGE_MESSAGES = {'px4_msgs', 'crazyflie_interfaces'}
 

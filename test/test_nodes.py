@@ -247,6 +247,12 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
     probe = Probe('/stale')
     try:
         assert probe.spin_until(lambda: len(probe.setpoints) > 5, 20.0)
+        # /diagnostics: the mocap is fresh, every component of the planner reports.
+        assert probe.spin_until(lambda: probe.diagnostic('mocap', level=0), 5.0), \
+            probe.diagnostics[-5:]
+        assert {d['component'] for d in probe.diagnostics} == {
+            'setpoint stream', 'mocap', 'swing filter', 'flight log', 'flight'}
+        assert all(d['hardware_id'] == 'stale' for d in probe.diagnostics)
         sim.stop()
         assert probe.spin_until(lambda: len(probe.setpoints) > 20, 5.0)  # drains the queue
         n, m = len(probe.vehicle), len(probe.setpoints)
@@ -255,6 +261,10 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
         assert len(probe.request((0.0, 0.0, 1.0)).poses) == 0
         assert probe.spin_until(lambda: any('mocap is stale' in s['reason']
                                             for s in probe.statuses), 5.0)
+        stale = probe.spin_until(lambda: probe.diagnostic('mocap', level=1, contains='stale'),
+                                 5.0)
+        assert stale, probe.diagnostics[-5:]
+        assert float(probe.diagnostic('mocap')['values']['age_s']) > 0.5
         n = len(probe.setpoints)
         assert probe.spin_until(lambda: len(probe.setpoints) > n + 10, 5.0)
     finally:
@@ -286,6 +296,10 @@ def test_two_namespaced_planners_do_not_interfere(ros, tmp_path):
         assert spin_until(list(probes.values()), lambda: all(
             p.last_status(state='arrived') for p in probes.values()), 40.0), \
             {ns: (p.statuses[-3:], p.events('aborted')) for ns, p in probes.items()}
+        for ns, probe in probes.items():  # each planner's own diagnostics, by namespace
+            assert {(d['node'], d['hardware_id']) for d in probe.diagnostics} == {
+                ('swingfree_planner', ns[1:])}
+            assert probe.diagnostic('flight')['values']['state'] in ('flying', 'arrived')
         for probe in probes.values():
             probe.watch_poses(load=False)
         for ns, probe in probes.items():

@@ -156,6 +156,14 @@ def test_a_stalled_planner_says_its_loop_missed_ticks_and_streams_on(ros, tmp_pa
         assert probe.spin_until(lambda: (beat := probe.last_status(heartbeat=True)) is not None
                                 and beat['stream']['missed'] >= 15, 5.0), \
             probe.last_status(heartbeat=True)
+        # /diagnostics warns for the second the ticks were missed, then is OK again.
+        warned = probe.spin_until(lambda: probe.diagnostic(
+            'setpoint stream', level=1, contains='ticks missed'), 3.0)
+        assert warned, probe.diagnostics[-5:]
+        seen = len(probe.diagnostics)
+        assert probe.spin_until(lambda: any(
+            d['component'] == 'setpoint stream' and d['level'] == 0
+            for d in probe.diagnostics[seen:]), 5.0), probe.diagnostics[-5:]
     finally:
         probe.destroy_node()
         assert planner.stop() == 0 and sim.stop() == 0
