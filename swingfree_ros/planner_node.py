@@ -44,7 +44,7 @@ from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
 
 from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
-from .diagnostics import DiagnosticsPublisher
+from .diagnostics import DIAGNOSTICS_TOPIC, DiagnosticsPublisher
 from .flight_recorder import FlightRecorder
 from .flight_view import FlightView
 from .params import declare_parameters, resolve_psi_file
@@ -280,7 +280,7 @@ class PlannerNode(Node):
                 'poses_refused_bounds': self.rejected_bounds,
                 'stream': {**self.stream.stats(), 'steps_limited': self.step_limit.limited}})
         self._publish_status(status)
-        self.diagnostics.report(status.to_dict())
+        self.recorder.write(DIAGNOSTICS_TOPIC, self.diagnostics.report(status.to_dict()), now)
 
     def _publish_status(self, status: StatusEvent) -> None:
         msg = String(data=status.to_json())

@@ -26,6 +26,7 @@ from swingfree_core.evaluation.compare import compare_flight
 from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
 from swingfree_core.logs.reader import read_flight_log
 from swingfree_core.logs.records import LogError
+from swingfree_ros.diagnostics import DIAGNOSTICS_TOPIC
 
 pytestmark = pytest.mark.serial
 
@@ -106,12 +107,22 @@ def test_one_file_per_flight_read_back_by_rosbags(clean_flight):
         for conn in reader.connections:
             counts[conn.topic] = conn.msgcount
         types = {c.topic: c.msgtype for c in reader.connections}
+        diagnostics = []
         for conn, _, raw in reader.messages():
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic.endswith('planned_path'):
                 assert msg.header.frame_id == 'world' and len(msg.poses) > 100
-    assert {t.split('/', 2)[-1] for t in counts} == TOPICS
-    assert all(t.startswith('/logclean/') for t in counts)  # resolved names, like rosbag2
+            if conn.topic == DIAGNOSTICS_TOPIC:
+                diagnostics.append({s.name: s.level for s in msg.status})
+    namespaced = set(counts) - {DIAGNOSTICS_TOPIC}
+    assert {t.split('/', 2)[-1] for t in namespaced} == TOPICS
+    assert all(t.startswith('/logclean/') for t in namespaced)  # resolved names, like rosbag2
+    # The planner's own diagnostics, once a second: the five components, none an error.
+    assert types[DIAGNOSTICS_TOPIC] == 'diagnostic_msgs/msg/DiagnosticArray'
+    assert len(diagnostics) >= 5
+    assert set(diagnostics[-1]) == {f'logclean/swingfree_planner: {c}' for c in (
+        'setpoint stream', 'mocap', 'swing filter', 'flight log', 'flight')}
+    assert set(diagnostics[-1].values()) <= {0, 1}, diagnostics  # a busy machine misses ticks
     assert types['/logclean/vehicle/pose'] == 'geometry_msgs/msg/PoseStamped'
     assert types['/logclean/setpoint'] == 'trajectory_msgs/msg/MultiDOFJointTrajectory'
     # ~100 Hz poses and 50 Hz setpoints over the ~6 s flight plus 1 s after arrival
@@ -585,6 +596,8 @@ def _layout_paths(layout: dict):
         if 'topicPath' in panel:
             topic, _, fields = panel['topicPath'].partition('.')
             yield topic, fields
+        if 'topicToRender' in panel:  # the diagnostics panels
+            yield panel['topicToRender'], ''
 
 
 def _panel_ids(node) -> set[str]:
@@ -607,10 +620,14 @@ def test_the_foxglove_layout_opens_on_a_flight_log(clean_flight, repo):
     assert _panel_ids(layout['layout']) == set(layout['configById'])
     assert layout['configById']['3D!flight']['followTf'] == 'world'  # the markers' frame
     wanted = list(_layout_paths(layout))
+    assert ('/diagnostics', '') in wanted
     ns = '/logclean'  # the test flight's namespace; the demo flies in '/'
-    logged = _log_messages(files[0], {f'{ns}{topic}' for topic, _ in wanted})
+
+    def logged_as(topic: str) -> str:  # /diagnostics is one topic in every namespace
+        return topic if topic == DIAGNOSTICS_TOPIC else f'{ns}{topic}'
+    logged = _log_messages(files[0], {logged_as(topic) for topic, _ in wanted})
     for topic, fields in wanted:
-        messages = logged[f'{ns}{topic}']
+        messages = logged[logged_as(topic)]
         assert messages, f'the layout shows {topic}, which the log does not have'
         if fields:
             value = _resolve(messages[-1][1], fields)
