@@ -23,6 +23,7 @@ def main() -> None:
     runs = [
         [str(BIN / 'swingfree'), 'bench', '--json'] + (['--brute-steps', '100'] if q else []),
         [sys.executable, str(HERE / 'node_timing.py'), '--seconds', '20' if q else '60'],
+        [sys.executable, str(HERE / 'tick_messages.py'), '--n', '5000' if q else '20000'],
         [sys.executable, str(HERE / 'synthetic_log.py'), '--minutes', '1' if q else '10'],
         [sys.executable, str(HERE / 'recording.py'), '--minutes', '1' if q else '10'],
         [str(BIN / 'swingfree'), 'evaluate', '--experiment', 'table2', '--out',

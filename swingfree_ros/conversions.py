@@ -1,7 +1,9 @@
 """Messages to numpy and back: the only place where swingfree_ros builds message fields.
 
 Reading a message's fields is :mod:`swingfree_core.logs.messages`, shared with the log reader,
-so a setpoint or a stamp is decoded the same way live and in replay.
+so a setpoint or a stamp is decoded the same way live and in replay. What the nodes send at
+their tick rates goes out as CDR bytes from :mod:`swingfree_core.logs.cdr_encode`
+(:class:`EncodedPublisher`); the ``make_*`` builders are the messages those bytes are.
 """
 
 from __future__ import annotations
@@ -23,9 +25,29 @@ from swingfree_core.logs.messages import (
 )
 
 __all__ = ['stamp_seconds', 'seconds_to_stamp', 'pose_position', 'make_path',
-           'make_setpoint', 'setpoint_fields', 'SETPOINT_JOINT']
+           'make_setpoint', 'setpoint_fields', 'SETPOINT_JOINT', 'EncodedPublisher']
 
 SETPOINT_JOINT = 'base_link'
+
+
+class EncodedPublisher:
+    """A publisher on ``node`` of ``msg_type`` messages (depth 10) that sends what an encoder
+    of :mod:`swingfree_core.logs.cdr_encode` writes: the bytes are published as they are
+    (rclpy then has nothing to build or serialize) and, with a ``recorder``, written to the
+    flight log as sent, stamped with the message's own stamp."""
+
+    def __init__(self, node, msg_type, topic: str, encoder, recorder=None) -> None:
+        self.publisher = node.create_publisher(msg_type, topic, 10)
+        self.encoder, self.recorder = encoder, recorder
+        self.topic = self.publisher.topic_name  # resolved, as the log names it
+
+    def send(self, stamp: float, *fields) -> bytes:
+        """Encode ``stamp`` [s] and ``fields`` (the encoder's), publish, log; the bytes."""
+        data = self.encoder.encode(stamp, *fields)
+        self.publisher.publish(data)
+        if self.recorder is not None:
+            self.recorder.write_serialized(self.topic, self.encoder.type_name, data, stamp)
+        return data
 
 
 def seconds_to_stamp(t: float) -> Time:

@@ -37,13 +37,14 @@ from swingfree_core.flight.step_limit import StepLimit
 from swingfree_core.flight.supervisor import FlightSupervisor
 from swingfree_core.flight.swing_feedback import SwingFeedback
 from swingfree_core.logs.cdr import decode_pose_stamped
+from swingfree_core.logs.cdr_encode import SetpointEncoder, SwingEstimateEncoder
 from swingfree_core.logs.messages import stamp_nanoseconds
 from swingfree_core.planning.actions import ActionGrid
 from swingfree_core.planning.arrival import ArrivalRule
 from swingfree_core.planning.greedy import GreedyPlanner
 from swingfree_core.planning.psi_file import load_psi_file
 
-from .conversions import make_path, make_setpoint, make_swing_estimate, pose_position
+from .conversions import SETPOINT_JOINT, EncodedPublisher, make_path, pose_position
 from .diagnostics import DIAGNOSTICS_TOPIC, DiagnosticsPublisher
 from .flight_recorder import FlightRecorder
 from .flight_view import FlightView
@@ -129,21 +130,24 @@ class PlannerNode(Node):
         self.intake = PoseIntake(
             self, PoseStamped, {'vehicle': 'vehicle/pose', 'load': 'load/pose'},
             qos_profile_sensor_data, self._on_pose, on_error=self._on_intake_error)
-        self.setpoint_pub = self.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
         self.path_pub = self.create_publisher(Path, 'planned_path', LATCHED)
         self.load_path_pub = self.create_publisher(Path, 'predicted_load_path', LATCHED)
         self.status_pub = self.create_publisher(String, 'status', STATUS_QOS)
-        self.estimate_pub = self.create_publisher(JointState, 'swing/estimate', 10)
+        self.setpoint_out = EncodedPublisher(  # each tick: CDR bytes from a layout made once
+            self, MultiDOFJointTrajectory, 'setpoint',
+            SetpointEncoder(self.frame_id, SETPOINT_JOINT), self.recorder)
+        self.estimate_out = EncodedPublisher(self, JointState, 'swing/estimate',
+                                             SwingEstimateEncoder(self.frame_id), self.recorder)
         self.create_service(GetPlan, 'plan_to_waypoint', self._on_plan_request)
         self.diagnostics = DiagnosticsPublisher(self, PlannerHealth(self.mocap_timeout))
         # Logs carry the resolved names, as `ros2 bag record` writes them ('/quad1/setpoint').
         self.topics = {'vehicle/pose': self.intake.topic_names['vehicle'],
                        'load/pose': self.intake.topic_names['load'],
-                       'setpoint': self.setpoint_pub.topic_name,
+                       'setpoint': self.setpoint_out.topic,
                        'planned_path': self.path_pub.topic_name,
                        'predicted_load_path': self.load_path_pub.topic_name,
                        'status': self.status_pub.topic_name,
-                       'swing/estimate': self.estimate_pub.topic_name,
+                       'swing/estimate': self.estimate_out.topic,
                        'markers': self.view.start(self, p['marker_rate_hz'], self.recorder)}
         self.create_timer(1.0, self._on_heartbeat)
         # The stream has its own thread with absolute deadlines (SCHED_FIFO where permitted):
@@ -249,16 +253,12 @@ class PlannerNode(Node):
                     f'(max_setpoint_speed); {self.step_limit.limited} ticks so far',
                     throttle_duration_sec=2.0)
             self._last_setpoint, self.view.setpoint = sp, sp.position
-            msg = make_setpoint(self.frame_id, now, sp.position, sp.velocity, sp.acceleration,
-                                sp.time_from_start)
-            self.setpoint_pub.publish(msg)
-            self.recorder.write(self.topics['setpoint'], msg, now)
+            self.setpoint_out.send(now, sp.position, sp.velocity, sp.acceleration,
+                                   sp.time_from_start)
             with self.lock:
                 self.feedback.commanded(now, sp.acceleration)
         if swing is not None:  # the filter's swing, about the wind's equilibrium
-            estimate = make_swing_estimate(self.frame_id, now, swing)
-            self.estimate_pub.publish(estimate)
-            self.recorder.write(self.topics['swing/estimate'], estimate, now)
+            self.estimate_out.send(now, swing)
         for event in events:
             self._publish_status(event)
         for note in notes:

@@ -26,10 +26,11 @@ from swingfree_core.dynamics.state import LoadParams
 from swingfree_core.dynamics.vehicle import TrackingGains, TrackingVehicle
 from swingfree_core.errors import SwingfreeError
 from swingfree_core.flight.node_parameters import SIM_VEHICLE_PARAMETERS
+from swingfree_core.logs.cdr_encode import PoseStampedEncoder
 from swingfree_core.plants.mujoco_vehicle import MujocoVehicle
 from swingfree_core.plants.quadrotor import vehicle_params
 
-from .conversions import seconds_to_stamp, setpoint_fields
+from .conversions import setpoint_fields
 from .params import declare_parameters
 from .runner import run_node
 from .stream import FixedRateLoop, log_scheduling
@@ -62,6 +63,7 @@ class SimVehicleNode(Node):
         self.vehicle_pub = self.create_publisher(PoseStamped, 'vehicle/pose',
                                                  qos_profile_sensor_data)
         self.load_pub = self.create_publisher(PoseStamped, 'load/pose', qos_profile_sensor_data)
+        self.pose_cdr = PoseStampedEncoder(self.frame_id)
         self.create_subscription(MultiDOFJointTrajectory, 'setpoint', self._on_setpoint, 10)
         self.create_subscription(Vector3, 'disturbance/knock', self._on_knock, 10)
         self.create_subscription(Vector3, 'disturbance/wind', self._on_wind, 10)
@@ -146,22 +148,10 @@ class SimVehicleNode(Node):
             # A real mocap sees the vehicle's attitude too (the point plant has none).
             attitude = getattr(self.vehicle, 'attitude', None)
         for stamp, vehicle, load in self.mocap.deliver(now):
-            self.vehicle_pub.publish(self._pose(stamp, vehicle, attitude))
-            self.load_pub.publish(self._pose(stamp, load))
+            # As CDR bytes: 39 us a pair against 129 for messages (bench/tick_messages.py).
+            self.vehicle_pub.publish(self.pose_cdr.encode(stamp, vehicle, attitude))
+            self.load_pub.publish(self.pose_cdr.encode(stamp, load))
             self.published += 1
-
-    def _pose(self, stamp: float, position: np.ndarray, attitude=None) -> PoseStamped:
-        msg = PoseStamped()
-        msg.header.frame_id = self.frame_id
-        msg.header.stamp = seconds_to_stamp(stamp)
-        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v)
-                                                                          for v in position)
-        o = msg.pose.orientation
-        if attitude is None:
-            o.w = 1.0
-        else:
-            o.x, o.y, o.z, o.w = (float(c) for c in attitude)
-        return msg
 
     def destroy_node(self) -> None:
         self.loop.stop()

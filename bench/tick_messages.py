@@ -1,0 +1,127 @@
+"""What the nodes pay per message they send at their tick rates, the rclpy way against CDR
+bytes from a layout made once (``swingfree_core/logs/cdr_encode.py``), side by side.
+
+Per message, medians and 99th percentiles in microseconds over --n of each, the kinds
+interleaved so that the machine's noise falls on all alike, on real rclpy publishers (Fast
+DDS, no subscriber):
+
+* ``setpoint``: the planner's each tick. Before: ``make_setpoint``, ``publish`` (rclpy
+  serializes) and ``serialize_message`` for the flight log. Now: ``SetpointEncoder.encode``
+  and ``publish`` of the bytes, which the log takes as they are;
+* ``swing_estimate``: the same for the JointState the closed loop sends each tick;
+* ``pose_pair``: the simulated vehicle's vehicle and load PoseStamped, each mocap frame
+  (no log there).
+
+    python bench/tick_messages.py [--n 20000]
+"""
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from swingfree_core.logs.cdr_encode import (
+    PoseStampedEncoder,
+    SetpointEncoder,
+    SwingEstimateEncoder,
+)
+from swingfree_ros.conversions import (
+    SETPOINT_JOINT,
+    make_setpoint,
+    make_swing_estimate,
+    seconds_to_stamp,
+)
+
+
+def pose_message(frame: str, stamp: float, position, attitude=None) -> PoseStamped:
+    """The simulated vehicle's PoseStamped, as it was built before."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp = seconds_to_stamp(stamp)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    o = msg.pose.orientation
+    if attitude is None:
+        o.w = 1.0
+    else:
+        o.x, o.y, o.z, o.w = (float(c) for c in attitude)
+    return msg
+
+
+def measure(n: int) -> dict:
+    node = rclpy.create_node('bench_tick_messages')
+    setpoints = node.create_publisher(MultiDOFJointTrajectory, 'setpoint', 10)
+    estimates = node.create_publisher(JointState, 'swing/estimate', 10)
+    poses = node.create_publisher(PoseStamped, 'vehicle/pose', 10)
+    setpoint_cdr, estimate_cdr = SetpointEncoder('world', SETPOINT_JOINT), \
+        SwingEstimateEncoder('world')
+    pose_cdr = PoseStampedEncoder('world')
+    attitude = (0.0, 0.0, 0.0, 1.0)
+
+    def setpoint_before(t, p, v, a):
+        msg = make_setpoint('world', t, p, v, a, 1.0)
+        setpoints.publish(msg)
+        serialize_message(msg)
+
+    def setpoint_now(t, p, v, a):
+        setpoints.publish(setpoint_cdr.encode(t, p, v, a, 1.0))
+
+    def swing_estimate_before(t, p, v, a):
+        msg = make_swing_estimate('world', t, (p[0], p[1], v[0], v[1]))
+        estimates.publish(msg)
+        serialize_message(msg)
+
+    def swing_estimate_now(t, p, v, a):
+        estimates.publish(estimate_cdr.encode(t, (p[0], p[1], v[0], v[1])))
+
+    def pose_pair_before(t, p, v, a):
+        poses.publish(pose_message('world', t, p, attitude))
+        poses.publish(pose_message('world', t, v))
+
+    def pose_pair_now(t, p, v, a):
+        poses.publish(pose_cdr.encode(t, p, attitude))
+        poses.publish(pose_cdr.encode(t, v))
+
+    kinds = {f.__name__: f for f in (setpoint_before, setpoint_now, swing_estimate_before,
+                                     swing_estimate_now, pose_pair_before, pose_pair_now)}
+    rng = np.random.default_rng(0)
+    samples = {name: [] for name in kinds}
+    for k in range(n):
+        p, v, a = rng.normal(0, 1, 3), rng.normal(0, 1, 3), rng.normal(0, 1, 3)
+        t = 1.8e9 + 0.02 * k
+        for name, f in kinds.items():
+            start = time.perf_counter()
+            f(t, p, v, a)
+            samples[name].append(time.perf_counter() - start)
+    node.destroy_node()
+    out = {}
+    for name, s in samples.items():
+        us = np.array(s[n // 10:]) * 1e6  # the first tenth warms up
+        out[name] = {'p50_us': round(float(np.median(us)), 2),
+                     'p99_us': round(float(np.percentile(us, 99)), 2)}
+    for kind in ('setpoint', 'swing_estimate', 'pose_pair'):
+        out[f'{kind}_now_over_before'] = round(
+            out[f'{kind}_now']['p50_us'] / out[f'{kind}_before']['p50_us'], 3)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--n', type=int, default=20000)
+    args = ap.parse_args()
+    os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+    rclpy.init()
+    try:
+        print(json.dumps(measure(args.n), indent=1))
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
