@@ -148,7 +148,7 @@ class SimVehicleNode(Node):
             # A real mocap sees the vehicle's attitude too (the point plant has none).
             attitude = getattr(self.vehicle, 'attitude', None)
         for stamp, vehicle, load in self.mocap.deliver(now):
-            # As CDR bytes: 39 us a pair against 129 for messages (bench/tick_messages.py).
+            # As CDR bytes: 41 us a pair against 135 for messages (bench/tick_messages.py).
             self.vehicle_pub.publish(self.pose_cdr.encode(stamp, vehicle, attitude))
             self.load_pub.publish(self.pose_cdr.encode(stamp, load))
             self.published += 1

@@ -24,10 +24,14 @@ def python() -> str:
 
 @pytest.fixture(scope='module')
 def ros():
-    """rclpy initialized for the test-side nodes of one test module."""
+    """rclpy initialized for the test-side nodes of one test module; at its end, any node
+    process a failed test left running is stopped, so that it cannot load the machine (or
+    talk on the domain) through the rest of the run."""
     import rclpy  # only node tests need it
+    from ros_harness import stop_leftovers
     rclpy.init()
     yield
+    stop_leftovers()
     rclpy.try_shutdown()
 
 

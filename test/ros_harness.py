@@ -53,7 +53,11 @@ def max_setpoint_speed(setpoints) -> float:
 
 
 class NodeProcess:
-    """One executable with ROS arguments; stopped with SIGINT like Ctrl-C, killed if stuck."""
+    """One executable with ROS arguments; stopped with SIGINT like Ctrl-C, killed if stuck.
+    Every one started is in :attr:`started`, so that :func:`stop_leftovers` can stop those a
+    failed test left running."""
+
+    started: list['NodeProcess'] = []
 
     def __init__(self, exe: str, namespace: str = '/', params: dict | None = None,
                  log_path: Path | None = None, env: dict | None = None) -> None:
@@ -66,6 +70,7 @@ class NodeProcess:
         self._log = open(log_path, 'w') if log_path else subprocess.DEVNULL
         self.proc = subprocess.Popen(args, stdout=self._log, stderr=subprocess.STDOUT,
                                      env=dict(env or os.environ))
+        NodeProcess.started.append(self)
 
     def alive(self) -> bool:
         return self.proc.poll() is None
@@ -84,6 +89,16 @@ class NodeProcess:
 
     def output(self) -> str:
         return self.log_path.read_text() if self.log_path else ''
+
+
+def stop_leftovers() -> list[str]:
+    """Stop every node process still running (a test that failed before stopping its own);
+    the commands of those stopped."""
+    left = [p for p in NodeProcess.started if p.alive()]
+    for proc in left:
+        proc.stop(timeout=5.0)
+    NodeProcess.started.clear()
+    return [' '.join(proc.proc.args[:4]) for proc in left]
 
 
 class Echo:

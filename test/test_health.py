@@ -11,7 +11,7 @@ from swingfree_core.flight.health import ERROR, OK, WARN, BridgeHealth, PlannerH
 
 def heartbeat(**changes) -> dict:
     """A heartbeat as the planner publishes it (StatusEvent.to_dict), healthy, with
-    ``changes`` applied (``stream__missed=3`` sets ``beat['stream']['missed']``)."""
+    ``changes`` applied (:func:`changed`)."""
     details = {
         'mocap_age_s': 0.004, 'logging': 'on',
         'log_stats': {'queued': 10, 'written': 10, 'dropped': 0, 'files': 1,
@@ -25,6 +25,12 @@ def heartbeat(**changes) -> dict:
     beat = StatusEvent(FlightState.FLYING, 3, 'plan 3', 12.0, plan_start=10.0,
                        plan_duration=5.0, goal=[1.0, 1.0, 1.0], heartbeat=True,
                        details={**details, 'execution': 'closed_loop'}).to_dict()
+    return changed(beat, changes)
+
+
+def changed(beat: dict, changes: dict) -> dict:
+    """``beat`` with ``changes`` applied in place: ``stream__missed=3`` sets
+    ``beat['stream']['missed']``."""
     for key, value in changes.items():
         *path, last = key.split('__')
         where = beat
@@ -38,13 +44,7 @@ def later(beat: dict, **changes) -> dict:
     """The next heartbeat: 50 more ticks, then ``changes``."""
     out = copy.deepcopy(beat)
     out['stream']['ticks'] += 50
-    for key, value in changes.items():
-        *path, last = key.split('__')
-        where = out
-        for part in path:
-            where = where[part]
-        where[last] = value
-    return out
+    return changed(out, changes)
 
 
 def by_name(checks) -> dict:
@@ -154,7 +154,7 @@ def test_an_aborted_flight_and_a_reset_filter_warn():
     beat = heartbeat()
     health.checks(beat)
     reset = by_name(health.checks(later(beat, swing_filter__resets=1)))['swing filter']
-    assert reset.level == WARN and reset.message == 'reset 1 times since the last heartbeat'
+    assert reset.level == WARN and reset.message == '1 resets since the last heartbeat'
 
 
 def bridge_status(**changes) -> dict:

@@ -269,6 +269,7 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
         assert probe.spin_until(lambda: len(probe.setpoints) > n + 10, 5.0)
     finally:
         probe.destroy_node()
+        sim.stop()  # stopped in the test; here too where the test failed before
         planner.stop()
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..bridges.relay import FORWARDING, HOLDING, STOPPED, WAITING
+from .events import FlightState
 
 __all__ = ['OK', 'WARN', 'ERROR', 'STALE', 'Check', 'PlannerHealth', 'BridgeHealth']
 
@@ -126,8 +127,8 @@ class PlannerHealth:
         swing = beat.get('swing_filter', {})
         values = _values(**swing)
         if (resets := self._growth.of(beat, last, 'swing_filter.resets')) > 0:
-            return Check('swing filter', WARN, f'reset {resets} times since the last '
-                         'heartbeat', values)
+            return Check('swing filter', WARN, f'{resets} resets since the last heartbeat',
+                         values)
         return Check('swing filter', OK, f'cable {swing.get("cable_length_m", 0.0):.3f} m',
                      values)
 
@@ -147,11 +148,11 @@ class PlannerHealth:
 
     @staticmethod
     def _flight(beat: dict) -> Check:
-        state = str(beat.get('state', 'idle'))
+        state = str(beat.get('state', FlightState.IDLE.value))
         values = _values(state=state, plan_id=beat.get('plan_id'),
                          execution=beat.get('execution'), reason=beat.get('reason'),
                          goal=beat.get('goal'))
-        if state == 'aborted':
+        if state == FlightState.ABORTED.value:
             return Check('flight', WARN, f'aborted: {beat.get("reason", "")}', values)
         return Check('flight', OK, state, values)
 
