@@ -79,8 +79,11 @@ def test_missed_ticks_warn_for_the_second_they_happen_then_the_stream_is_ok_agai
     beat = later(beat)  # the total stays 7: nothing new
     stream = by_name(health.checks(beat))['setpoint stream']
     assert stream.level == OK and stream.values['missed'] == '7'
-    beat = later(beat, stream__missed=9)
-    assert by_name(health.checks(beat))['setpoint stream'].message.startswith('2 ticks')
+    beat = later(beat, stream__missed=10)
+    assert by_name(health.checks(beat))['setpoint stream'].message.startswith('3 ticks')
+    beat = later(beat, stream__missed=11)
+    assert by_name(health.checks(beat))['setpoint stream'].message == \
+        '1 tick missed since the last heartbeat'
 
 
 def test_missed_ticks_before_the_first_heartbeat_count_from_start_up():
@@ -154,7 +157,7 @@ def test_an_aborted_flight_and_a_reset_filter_warn():
     beat = heartbeat()
     health.checks(beat)
     reset = by_name(health.checks(later(beat, swing_filter__resets=1)))['swing filter']
-    assert reset.level == WARN and reset.message == '1 resets since the last heartbeat'
+    assert reset.level == WARN and reset.message == '1 reset since the last heartbeat'
 
 
 def bridge_status(**changes) -> dict:

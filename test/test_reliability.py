@@ -158,7 +158,7 @@ def test_a_stalled_planner_says_its_loop_missed_ticks_and_streams_on(ros, tmp_pa
             probe.last_status(heartbeat=True)
         # /diagnostics warns for the second the ticks were missed, then is OK again.
         warned = probe.spin_until(lambda: probe.diagnostic(
-            'setpoint stream', level=1, contains='ticks missed'), 3.0)
+            'setpoint stream', level=1, contains='missed since'), 3.0)
         assert warned, probe.diagnostics[-5:]
         seen = len(probe.diagnostics)
         assert probe.spin_until(lambda: any(

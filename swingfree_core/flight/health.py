@@ -62,6 +62,11 @@ def _values(**figures) -> dict[str, str]:
     return {key: '' if value is None else str(value) for key, value in figures.items()}
 
 
+def _count(n: int, noun: str) -> str:
+    """``1 tick``, ``3 ticks``."""
+    return f'{n} {noun}' if n == 1 else f'{n} {noun}s'
+
+
 def _scheduling(priority: int) -> str:
     return f'SCHED_FIFO {priority}' if priority else 'normal'
 
@@ -91,11 +96,11 @@ class PlannerHealth:
             return Check('setpoint stream', ERROR, 'stalled: no tick since the last '
                          'heartbeat', values)
         if (limited := grew(beat, last, 'stream.steps_limited')) > 0:
-            return Check('setpoint stream', ERROR, f'{limited} setpoints step-limited '
-                         '(max_setpoint_speed) since the last heartbeat', values)
+            return Check('setpoint stream', ERROR, f'{_count(limited, "setpoint")} '
+                         'step-limited (max_setpoint_speed) since the last heartbeat', values)
         if (missed := grew(beat, last, 'stream.missed')) > 0:
-            return Check('setpoint stream', WARN, f'{missed} ticks missed since the last '
-                         'heartbeat', values)
+            return Check('setpoint stream', WARN, f'{_count(missed, "tick")} missed since '
+                         'the last heartbeat', values)
         return Check('setpoint stream', OK, f'on time ({values["scheduling"]})', values)
 
     def _mocap(self, beat: dict, last: dict) -> Check:
@@ -127,8 +132,8 @@ class PlannerHealth:
         swing = beat.get('swing_filter', {})
         values = _values(**swing)
         if (resets := self._growth.of(beat, last, 'swing_filter.resets')) > 0:
-            return Check('swing filter', WARN, f'{resets} resets since the last heartbeat',
-                         values)
+            return Check('swing filter', WARN,
+                         f'{_count(resets, "reset")} since the last heartbeat', values)
         return Check('swing filter', OK, f'cable {swing.get("cable_length_m", 0.0):.3f} m',
                      values)
 
@@ -141,8 +146,8 @@ class PlannerHealth:
         dropped = grew(beat, last, 'log_stats.dropped')
         lost = grew(beat, last, 'log_stats.lost_files')
         if dropped > 0 or lost > 0:
-            return Check('flight log', WARN, f'{dropped} messages dropped and {lost} files '
-                         'lost since the last heartbeat', values)
+            return Check('flight log', WARN, f'{_count(dropped, "message")} dropped and '
+                         f'{_count(lost, "file")} lost since the last heartbeat', values)
         return Check('flight log', OK, 'recording' if logging == 'on' else 'off (no log_dir)',
                      values)
 
@@ -184,13 +189,13 @@ class BridgeHealth:
         elif state != FORWARDING:
             relay = Check('relay', ERROR, f'unknown state {state!r}', values)
         elif (refused := grew(status, last, 'refused')) > 0:
-            relay = Check('relay', WARN, f'{refused} setpoints refused since the last report',
-                          values)
+            relay = Check('relay', WARN,
+                          f'{_count(refused, "setpoint")} refused since the last report', values)
         else:
             relay = Check('relay', OK, 'forwarding', values)
         missed = grew(status, last, 'missed_ticks')
         watchdog = Check('watchdog', WARN if missed > 0 else OK,
-                         f'{missed} ticks missed since the last report' if missed > 0
+                         f'{_count(missed, "tick")} missed since the last report' if missed > 0
                          else f'on time ({values["scheduling"]})',
                          _values(missed_ticks=status.get('missed_ticks'),
                                  scheduling=values['scheduling']))
