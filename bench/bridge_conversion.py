@@ -22,11 +22,9 @@ import math
 import os
 import subprocess
 import sys
-import tempfile
-import time
 from pathlib import Path
 
-import numpy as np
+from interleaved import time_interleaved
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -60,22 +58,8 @@ def measure(n: int) -> dict:
     def planner_setpoint(p, v, a, t):
         make_setpoint('world', t, p, v, a, t)
 
-    kinds = {f.__name__: f for f in (px4_fields, px4_message, crazyflie_fields,
-                                     crazyflie_message, planner_setpoint)}
-    rng = np.random.default_rng(0)
-    samples = {name: [] for name in kinds}
-    for k in range(n):
-        p, v, a = rng.normal(0, 1, 3), rng.normal(0, 1, 3), rng.normal(0, 1, 3)
-        t = 1000.0 + 0.02 * k
-        for name, f in kinds.items():
-            start = time.perf_counter()
-            f(p, v, a, t)
-            samples[name].append(time.perf_counter() - start)
-    out = {}
-    for name, s in samples.items():
-        us = np.array(s[n // 10:]) * 1e6  # the first tenth warms up
-        out[name] = {'p50_us': round(float(np.median(us)), 2),
-                     'p99_us': round(float(np.percentile(us, 99)), 2)}
+    out = time_interleaved({f.__name__: f for f in (
+        px4_fields, px4_message, crazyflie_fields, crazyflie_message, planner_setpoint)}, n)
     base = out['planner_setpoint']['p50_us']
     for name in out:
         out[name]['p50_vs_planner_setpoint'] = round(out[name]['p50_us'] / base, 2)
@@ -92,10 +76,9 @@ def main() -> None:
         return
     sys.path.insert(0, str(ROOT / 'test'))
     from interface_workspace import message_environment
-    with tempfile.TemporaryDirectory() as work:
-        env = message_environment(Path(work))
-        subprocess.run([sys.executable, __file__, '--n', str(args.n), '--child'], env=env,
-                       check=True)
+    # The message packages are built once, in the cache the tests share.
+    subprocess.run([sys.executable, __file__, '--n', str(args.n), '--child'],
+                   env=message_environment(), check=True)
 
 
 if __name__ == '__main__':

@@ -18,11 +18,10 @@ DDS, no subscriber):
 import argparse
 import json
 import os
-import time
 
-import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from interleaved import time_interleaved
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -64,47 +63,34 @@ def measure(n: int) -> dict:
     pose_cdr = PoseStampedEncoder('world')
     attitude = (0.0, 0.0, 0.0, 1.0)
 
-    def setpoint_before(t, p, v, a):
+    def setpoint_before(p, v, a, t):
         msg = make_setpoint('world', t, p, v, a, 1.0)
         setpoints.publish(msg)
         serialize_message(msg)
 
-    def setpoint_now(t, p, v, a):
+    def setpoint_now(p, v, a, t):
         setpoints.publish(setpoint_cdr.encode(t, p, v, a, 1.0))
 
-    def swing_estimate_before(t, p, v, a):
+    def swing_estimate_before(p, v, a, t):
         msg = make_swing_estimate('world', t, (p[0], p[1], v[0], v[1]))
         estimates.publish(msg)
         serialize_message(msg)
 
-    def swing_estimate_now(t, p, v, a):
+    def swing_estimate_now(p, v, a, t):
         estimates.publish(estimate_cdr.encode(t, (p[0], p[1], v[0], v[1])))
 
-    def pose_pair_before(t, p, v, a):
+    def pose_pair_before(p, v, a, t):
         poses.publish(pose_message('world', t, p, attitude))
         poses.publish(pose_message('world', t, v))
 
-    def pose_pair_now(t, p, v, a):
+    def pose_pair_now(p, v, a, t):
         poses.publish(pose_cdr.encode(t, p, attitude))
         poses.publish(pose_cdr.encode(t, v))
 
-    kinds = {f.__name__: f for f in (setpoint_before, setpoint_now, swing_estimate_before,
-                                     swing_estimate_now, pose_pair_before, pose_pair_now)}
-    rng = np.random.default_rng(0)
-    samples = {name: [] for name in kinds}
-    for k in range(n):
-        p, v, a = rng.normal(0, 1, 3), rng.normal(0, 1, 3), rng.normal(0, 1, 3)
-        t = 1.8e9 + 0.02 * k
-        for name, f in kinds.items():
-            start = time.perf_counter()
-            f(t, p, v, a)
-            samples[name].append(time.perf_counter() - start)
+    out = time_interleaved({f.__name__: f for f in (
+        setpoint_before, setpoint_now, swing_estimate_before, swing_estimate_now,
+        pose_pair_before, pose_pair_now)}, n, t0=1.8e9)
     node.destroy_node()
-    out = {}
-    for name, s in samples.items():
-        us = np.array(s[n // 10:]) * 1e6  # the first tenth warms up
-        out[name] = {'p50_us': round(float(np.median(us)), 2),
-                     'p99_us': round(float(np.percentile(us, 99)), 2)}
     for kind in ('setpoint', 'swing_estimate', 'pose_pair'):
         out[f'{kind}_now_over_before'] = round(
             out[f'{kind}_now']['p50_us'] / out[f'{kind}_before']['p50_us'], 3)

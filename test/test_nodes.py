@@ -254,7 +254,8 @@ def test_stale_mocap_is_refused_while_the_stream_goes_on(ros, tmp_path):
             'setpoint stream', 'mocap', 'swing filter', 'flight log', 'flight'}
         assert all(d['hardware_id'] == 'stale' for d in probe.diagnostics)
         sim.stop()
-        assert probe.spin_until(lambda: len(probe.setpoints) > 20, 5.0)  # drains the queue
+        m = len(probe.setpoints)  # 0.3 s of spinning takes the poses still on their way
+        assert probe.spin_until(lambda: len(probe.setpoints) > m + 15, 5.0)
         n, m = len(probe.vehicle), len(probe.setpoints)
         assert probe.spin_until(lambda: len(probe.setpoints) > m + 10, 5.0)
         assert len(probe.vehicle) <= n + 1  # the mocap really is gone
