@@ -33,24 +33,10 @@ from swingfree_core.logs.cdr_encode import (
 )
 from swingfree_ros.conversions import (
     SETPOINT_JOINT,
+    make_pose_stamped,
     make_setpoint,
     make_swing_estimate,
-    seconds_to_stamp,
 )
-
-
-def pose_message(frame: str, stamp: float, position, attitude=None) -> PoseStamped:
-    """The simulated vehicle's PoseStamped, as it was built before."""
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    msg.header.stamp = seconds_to_stamp(stamp)
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
-    o = msg.pose.orientation
-    if attitude is None:
-        o.w = 1.0
-    else:
-        o.x, o.y, o.z, o.w = (float(c) for c in attitude)
-    return msg
 
 
 def measure(n: int) -> dict:
@@ -80,8 +66,8 @@ def measure(n: int) -> dict:
         estimates.publish(estimate_cdr.encode(t, (p[0], p[1], v[0], v[1])))
 
     def pose_pair_before(p, v, a, t):
-        poses.publish(pose_message('world', t, p, attitude))
-        poses.publish(pose_message('world', t, v))
+        poses.publish(make_pose_stamped('world', t, p, attitude))
+        poses.publish(make_pose_stamped('world', t, v))
 
     def pose_pair_now(p, v, a, t):
         poses.publish(pose_cdr.encode(t, p, attitude))

@@ -24,7 +24,7 @@ from swingfree_core.logs.messages import (
     stamp_seconds,
 )
 
-__all__ = ['stamp_seconds', 'seconds_to_stamp', 'pose_position', 'make_path',
+__all__ = ['stamp_seconds', 'seconds_to_stamp', 'pose_position', 'make_path', 'make_pose_stamped',
            'make_setpoint', 'setpoint_fields', 'SETPOINT_JOINT', 'EncodedPublisher']
 
 SETPOINT_JOINT = 'base_link'
@@ -70,14 +70,24 @@ def make_path(frame_id: str, t0: float, tau: float, positions: np.ndarray) -> Pa
     path = Path()
     path.header.frame_id = frame_id
     path.header.stamp = seconds_to_stamp(t0)
-    for k, p in enumerate(np.asarray(positions, float)):
-        pose = PoseStamped()
-        pose.header.frame_id = frame_id
-        pose.header.stamp = seconds_to_stamp(t0 + k * tau)
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in p)
-        pose.pose.orientation.w = 1.0
-        path.poses.append(pose)
+    path.poses = [make_pose_stamped(frame_id, t0 + k * tau, p)
+                  for k, p in enumerate(np.asarray(positions, float))]
     return path
+
+
+def make_pose_stamped(frame_id: str, stamp: float, position, orientation=None) -> PoseStamped:
+    """A PoseStamped at ``position`` (3,) [m] with ``orientation`` (x, y, z, w) (None: the
+    identity), stamped ``stamp`` [s]."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = seconds_to_stamp(stamp)
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in position)
+    o = msg.pose.orientation
+    if orientation is None:
+        o.w = 1.0
+    else:
+        o.x, o.y, o.z, o.w = (float(c) for c in orientation)
+    return msg
 
 
 def make_setpoint(frame_id: str, now: float, position, velocity, acceleration,

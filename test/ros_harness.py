@@ -91,14 +91,11 @@ class NodeProcess:
         return self.log_path.read_text() if self.log_path else ''
 
 
-def stop_leftovers() -> list[str]:
-    """Stop every node process still running (a test that failed before stopping its own);
-    the commands of those stopped."""
-    left = [p for p in NodeProcess.started if p.alive()]
-    for proc in left:
-        proc.stop(timeout=5.0)
+def stop_leftovers() -> None:
+    """Stop every node process still running (a test that failed before stopping its own)."""
+    for proc in NodeProcess.started:
+        proc.stop(timeout=5.0)  # nothing for those already stopped
     NodeProcess.started.clear()
-    return [' '.join(proc.proc.args[:4]) for proc in left]
 
 
 class Echo:
@@ -163,16 +160,15 @@ class Probe(Node):
         self.client = self.create_client(GetPlan, 'plan_to_waypoint')
         # /diagnostics is one topic for every node: this namespace's statuses only.
         self.diagnostics: list[dict] = []
-        self._diagnostics_prefix = namespace.strip('/') + '/' if namespace.strip('/') else ''
         self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, 50)
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
             node, _, component = status.name.partition(': ')
-            if node.rpartition('/')[0] + '/' == self._diagnostics_prefix or (
-                    not self._diagnostics_prefix and '/' not in node):
+            namespace, _, name = node.rpartition('/')
+            if namespace == self.get_namespace().strip('/'):
                 self.diagnostics.append({
-                    'node': node.rpartition('/')[2], 'component': component,
+                    'node': name, 'component': component,
                     'level': status.level[0], 'message': status.message,
                     'hardware_id': status.hardware_id,
                     'values': {kv.key: kv.value for kv in status.values}})

@@ -111,10 +111,19 @@ def statuses(echo: Echo, topic: str) -> list[dict]:
     return [json.loads(m['msg']['data']) for m in echo.messages(topic)]
 
 
+def bridge_diagnostics(echo: Echo, node: str, component: str) -> list[dict]:
+    """Each status of ``node``'s ``component`` on /diagnostics, in order: ``level`` (an
+    int), ``message``, ``hardware_id`` and ``values`` (a dict)."""
+    return [{'level': status['level'][0], 'message': status['message'],
+             'hardware_id': status['hardware_id'],
+             'values': {kv['key']: kv['value'] for kv in status['values']}}
+            for m in echo.messages('/diagnostics') for status in m['msg']['status']
+            if status['name'] == f'{node}: {component}']
+
+
 def relay_diagnostics(echo: Echo, node: str) -> list[tuple[int, str]]:
     """(level, message) of each ``relay`` status of ``node`` on /diagnostics, in order."""
-    return [(status['level'][0], status['message']) for m in echo.messages('/diagnostics')
-            for status in m['msg']['status'] if status['name'] == f'{node}: relay']
+    return [(d['level'], d['message']) for d in bridge_diagnostics(echo, node, 'relay')]
 
 
 def match_each(received: list[np.ndarray], expected: list[np.ndarray], tol: float) -> list[int]:
@@ -325,10 +334,9 @@ def test_crazyflie_bridge_forwards_holds_and_hands_back(ros, message_env, tmp_pa
         priority = 60 if fifo_permitted(60) else 0
         assert fifo_threads(bridge.proc.pid) == ([priority] if priority else [])
         assert statuses(echo, f'{ns}/bridge/status')[-1]['priority'] == priority
-        watchdog = [status for m in echo.messages('/diagnostics') for status in m['msg']['status']
-                    if status['name'] == 'cft/swingfree_crazyflie_bridge: watchdog']
+        watchdog = bridge_diagnostics(echo, 'cft/swingfree_crazyflie_bridge', 'watchdog')
         assert watchdog and watchdog[-1]['hardware_id'] == 'cft'
-        assert {kv['key']: kv['value'] for kv in watchdog[-1]['values']}['scheduling'] == (
+        assert watchdog[-1]['values']['scheduling'] == (
             f'SCHED_FIFO {priority}' if priority else 'normal')
         assert wait_until(lambda: (relay_diagnostics(  # stopped: handed back
             echo, 'cft/swingfree_crazyflie_bridge') or [(0, '')])[-1][0] == 2, 5.0)

@@ -8,7 +8,6 @@ import math
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -21,9 +20,9 @@ from swingfree_core.logs.cdr_encode import (
 )
 from swingfree_ros.conversions import (
     SETPOINT_JOINT,
+    make_pose_stamped,
     make_setpoint,
     make_swing_estimate,
-    seconds_to_stamp,
     setpoint_fields,
 )
 
@@ -87,16 +86,6 @@ def test_the_swing_estimate_is_the_bytes_of_make_swing_estimate(frame):
     assert all(math.isnan(e) for e in msg.effort) and len(msg.effort) == 2
 
 
-def make_pose(frame: str, stamp: float, position, orientation) -> PoseStamped:
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    msg.header.stamp = seconds_to_stamp(stamp)
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = map(float, position)
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = map(float, orientation)
-    return msg
-
-
 @pytest.mark.parametrize('frame', FRAMES)
 def test_the_pose_is_the_bytes_of_a_pose_stamped_and_decodes_as_one(frame):
     rng = np.random.default_rng(200 + len(frame))
@@ -104,9 +93,9 @@ def test_the_pose_is_the_bytes_of_a_pose_stamped_and_decodes_as_one(frame):
     for stamp in times(rng):
         for _ in range(20):
             position, orientation = numbers(rng, 3), numbers(rng, 4)
-            expected = serialize_message(make_pose(frame, stamp, position, orientation))
+            expected = serialize_message(make_pose_stamped(frame, stamp, position, orientation))
             assert same_bytes(encoder, encoder.encode(stamp, position, orientation), expected)
-            identity = serialize_message(make_pose(frame, stamp, position, (0, 0, 0, 1)))
+            identity = serialize_message(make_pose_stamped(frame, stamp, position))
             assert same_bytes(encoder, encoder.encode(stamp, position), identity)
     # the planner's own decoder reads it back
     t, position, got = decode_pose_stamped(encoder.encode(7.25, (0.5, -1.0, 2.0)))
