@@ -1,6 +1,6 @@
 """One axis' cone program of the minimum-time approach: its grid of knots, the piecewise
 linear actions on it, the amplitude asked between knots where the knots alone let it break,
-and the mirror image of a program."""
+and a program that is another's mirror image or scaled copy (one program for both)."""
 
 import math
 
@@ -8,14 +8,20 @@ import numpy as np
 import pytest
 
 from swingfree_core.dynamics.models import PaperModel, PendulumModel
-from swingfree_core.planning.min_time import AXES, Linearization, _solve_all
+from swingfree_core.dynamics.planning_models import make_planning_model
+from swingfree_core.dynamics.state import make_state
+from swingfree_core.planning import min_time, min_time_search
+from swingfree_core.planning.min_time import AXES, Linearization, _solve_all, min_time_reference
 from swingfree_core.planning.min_time_axis import (
     JERK_WEIGHT,
     AxisProgram,
     _Program,
     interpolation,
     knot_layout,
+    lead_and_follower,
 )
+from swingfree_core.planning.min_time_search import RelaxationExcess
+from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
 
 OMEGA = math.sqrt(9.81 / 0.62)
 LIMIT = 2.7
@@ -137,11 +143,11 @@ def test_the_least_amplitude_is_infinite_where_no_flight_reaches_rest():
 
 def test_a_mirror_image_is_recognized_and_its_solution_is_the_negation():
     x, y = axis((-2.0, 0.3), 8.0), axis((-2.0, 0.3), 8.0, which=1)
-    assert x.mirror_of(y) == 1.0
-    assert x.mirror_of(axis((2.0, -0.3), 8.0, which=1)) == -1.0
-    assert x.mirror_of(axis((-2.0, 0.3), 7.0, which=1)) is None
-    assert x.mirror_of(axis((-2.0, 0.2), 8.0, which=1)) is None
-    assert x.mirror_of(axis((-2.0, 0.3), 8.0, knot_steps=5, which=1)) is None
+    assert x.scale_of(y) == 1.0
+    assert x.scale_of(axis((2.0, -0.3), 8.0, which=1)) == -1.0
+    assert x.scale_of(axis((-2.0, 0.3), 7.0, which=1)) is None
+    assert x.scale_of(axis((-2.0, 0.2), 8.0, which=1)) is None
+    assert x.scale_of(axis((-2.0, 0.3), 8.0, knot_steps=5, which=1)) is None
     mirrored = axis((2.0, -0.3), 8.0, which=1)
     a_x, s_x = x.solve(150)
     a_m, s_m = mirrored.solve(150)
@@ -212,3 +218,113 @@ def test_the_warm_up_compiles_what_a_plan_calls(python):
     out = subprocess.run([python, '-c', code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ['1', '1']
+
+
+def test_a_scaled_copy_is_recognized_only_where_start_and_amplitude_scale_alike():
+    lead = axis((-4.9, 0.4, 0.01, -0.02), 7.0)
+    r = 3.2 / 4.9
+    follower = axis(tuple(r * np.array([-4.9, 0.4, 0.01, -0.02])), 7.0 * r, which=1)
+    assert lead.scale_of(follower) == pytest.approx(r, rel=1e-14)
+    assert follower.scale_of(lead) is None  # it would scale up: the larger one leads
+    assert lead_and_follower(follower, lead) == (lead, follower, lead.scale_of(follower))
+    flipped = axis(tuple(-r * np.array([-4.9, 0.4, 0.01, -0.02])), 7.0 * r, which=1)
+    assert lead.scale_of(flipped) == pytest.approx(-r, rel=1e-14)
+    assert lead.scale_of(axis((0.0,), 0.0, which=1)) == 0.0  # at the goal, no share
+    for other in (axis((-3.2, 0.4 * r), 7.0 * r, which=1),  # not along the same line
+                  axis((-3.2,), 7.0, which=1),  # an amplitude that does not scale
+                  axis((-3.2,), 7.0 * r, knot_steps=5, which=1),
+                  axis((-3.2,), 7.0 * r, model=PendulumModel(), which=1),
+                  axis((-3.2,), None, which=1)):
+        assert lead.scale_of(other) is None
+        assert lead_and_follower(lead, other) == (lead, other, None)
+
+
+@pytest.mark.parametrize('steps, vertical', [(270, None), (300, (1.0,)), (280, (-0.8,))])
+def test_the_scaled_copy_of_a_flight_is_the_other_axis_least_effort_flight(steps, vertical):
+    """Off the limit the follower's own solution is the lead's scaled, so one program stands
+    for both; the vertical flight changes both axes' pendulum alike."""
+    lead, r = axis((-4.9, 0.3), 6.0), 0.6
+    follower = axis((-4.9 * r, 0.3 * r), 6.0 * r, which=1)
+    z = None if vertical is None else axis(vertical, None, which=2).solve(steps)[0]
+    led = lead.solve(steps, z)
+    assert np.max(np.abs(led[0])) < LIMIT * 0.99
+    scaled = lead.scaled_flight(r, led)
+    own = follower.solve(steps, z)
+    np.testing.assert_allclose(scaled[0], own[0], atol=1e-5)  # the solver's tolerance
+    np.testing.assert_allclose(scaled[1], own[1], atol=1e-5)
+    assert np.max(amplitude(scaled[1])) <= math.radians(6.0 * r) * (1 + 1e-5)
+    axes = [lead, follower] + ([] if z is None else [axis(vertical, None, which=2)])
+    if z is not None:
+        flights = _solve_all(axes, steps)
+        np.testing.assert_allclose(flights[1][0], r * flights[0][0], rtol=1e-14)
+        np.testing.assert_array_equal(_solve_all(axes[1::-1] + axes[2:], steps)[0][0],
+                                      flights[1][0])  # whichever comes first
+
+
+def test_where_the_lead_is_held_by_the_limit_the_follower_is_solved_itself():
+    """At the least steps from 2 m under 15 deg the lead's actions ride the 2.7 m/s^2 limit;
+    its half-scaled copy has twice the room, so its own flight is another one."""
+    lead, follower = axis((-2.0,), 15.0), axis((-1.0,), 7.5, which=1)
+    z = axis((0.0,), None, which=2)
+    led = lead.solve(120)
+    assert np.max(np.abs(led[0])) == pytest.approx(LIMIT, abs=1e-6)
+    assert lead.scaled_flight(0.5, led) is None
+    own = follower.solve(120)
+    assert not np.allclose(own[0], 0.5 * led[0], atol=1e-3)
+    flights = _solve_all([lead, follower, z], 120)
+    np.testing.assert_allclose(flights[1][0], own[0], atol=1e-6)
+    # A step or two longer, it keeps off the limit and the copy is the follower's flight.
+    longer = lead.solve(123)
+    assert np.max(np.abs(longer[0])) < LIMIT * (1 - 1e-4)
+    np.testing.assert_allclose(lead.scaled_flight(0.5, longer)[0], follower.solve(123)[0],
+                               atol=1e-5)
+    # The mirror image and the axis at rest need no such check: the same limit, or none.
+    assert lead.scaled_flight(-1.0, led)[0] is not None
+    np.testing.assert_array_equal(lead.scaled_flight(0.0, led)[0], np.zeros(120))
+
+
+@pytest.mark.parametrize('steps', [140, 175, 260])
+def test_the_search_solves_only_the_lead_of_a_scaled_pair_and_sees_the_same_excess(
+        steps, monkeypatch):
+    lead, follower = axis((-4.6,), 6.0 * 4.6 / 6.72), axis((-4.9,), 6.0 * 4.9 / 6.72, which=1)
+    axes = [lead, follower, axis((1.5,), None, which=2)]
+    z = axes[2].solve(steps)[0]
+    separate = max(a.least_amplitude(steps, z) / a.amplitude - 1.0 for a in axes[:2])
+    solved = []
+    original = AxisProgram.least_amplitude
+    monkeypatch.setattr(AxisProgram, 'least_amplitude',
+                        lambda self, *args: solved.append(self) or original(self, *args))
+    excess = RelaxationExcess(axes)(steps)
+    assert solved == [follower]  # the larger start leads
+    assert excess == pytest.approx(separate, abs=1e-6)
+
+
+@pytest.mark.parametrize('planning_model', ['paper', 'pendulum'])
+@pytest.mark.parametrize('start, budget', [
+    ((4.6, 4.9, 4.8), 6.0), ((-3.0, 1.0, 2.0), 10.0), ((2.5, 0.0, -1.0), 8.0),
+    ((-1.2, -4.0, 0.5), 15.0), ((0.3, 0.2, 3.0), 6.0)])
+def test_from_rest_off_the_diagonal_the_reference_is_the_one_of_two_programs(
+        planning_model, start, budget, monkeypatch):
+    """The whole reference, with one program for both horizontal axes and with two: the
+    same length and the same flight (to the solver's tolerance); moving along the same
+    line counts too."""
+    model = make_planning_model(planning_model)
+    gains = TerminalSettle(1.2, min_time_s=12.0).min_time_response(model).gains
+    lin = Linearization.of(model)
+    x0 = make_state(start)
+    x0[3:5] = 0.1 * x0[0:2]  # moving away from the goal, along the line
+    references = []
+    for scaled in (True, False):
+        if not scaled:
+            def two_programs(first, second):
+                lead, follower, r = lead_and_follower(first, second)
+                return (lead, follower, r) if r is not None and abs(r) == 1.0 \
+                    else (first, second, None)
+            monkeypatch.setattr(min_time, 'lead_and_follower', two_programs)
+            monkeypatch.setattr(min_time_search, 'lead_and_follower', two_programs)
+        references.append(min_time_reference(x0, math.radians(budget), model, lin, gains,
+                                              ACTION_SHARE * 3.0))
+    one, two = references
+    assert one is not None and one.steps == two.steps
+    np.testing.assert_allclose(one.actions, two.actions, atol=1e-4)
+    np.testing.assert_allclose(one.states, two.states, atol=1e-4)

@@ -48,7 +48,7 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.protocol import Dynamics
 from .arrival import swing_amplitude_sq_one
-from .min_time_axis import KNOT_STEPS, AxisProgram
+from .min_time_axis import KNOT_STEPS, AxisProgram, lead_and_follower
 from .min_time_search import AXES, GUESS_HALF_PERIODS, RelaxationExcess, guess_steps, least_steps
 from .settle import linearize
 from .tracked_flight import compiled_kind, fly_tracked
@@ -129,25 +129,29 @@ def axis_split(state, swing_rad: float, omega: float) -> tuple[float, float] | N
 
 def _solve_all(axes: list[AxisProgram], steps: int, knots_only: bool = False) -> list | None:
     """Every axis' flight of ``steps`` steps, z first (its actions set the horizontal axes'
-    pendulum), or None where one is infeasible. Where y's program is x's, or its mirror
-    image (start negated), x's solution is reused. ``knots_only``: the horizontal axes'
+    pendulum), or None where one is infeasible. Where one horizontal axis' program is the
+    other's scaled (:meth:`AxisProgram.scale_of`: a start whose horizontal state lies along
+    one line, as from rest), the larger is solved and the other's flight is its scaled copy
+    (where that keeps off the action limit). ``knots_only``: the horizontal axes'
     amplitude asked at the knots only (:meth:`AxisProgram.solve`): the relaxation whose
     least number of steps the search finds (its own tries solve for the least amplitude,
     :class:`.min_time_search.RelaxationExcess`)."""
     z = axes[2].solve(steps)
     if z is None:
         return None
-    x_axis, y_axis = axes[:2]
-    x = x_axis.solve(steps, z[0], knots_only)
-    if x is None:
+    lead, follower, r = lead_and_follower(*axes[:2])
+    led = lead.solve(steps, z[0], knots_only)
+    if led is None:
         return None
-    mirror = x_axis.mirror_of(y_axis)
-    # y's cut rounds start from the blocks where x binds: one round instead of three off
-    # the diagonal (4.6,4.9,4.8) under 6 deg.
-    also = None if knots_only else x_axis.binding_steps(x[1])
-    y = y_axis.solve(steps, z[0], knots_only, also) if mirror is None \
-        else (mirror * x[0], mirror * x[1])
-    return None if y is None else [x, y, z]
+    followed = None if r is None else lead.scaled_flight(r, led)
+    if followed is None:
+        # The follower's cut rounds start from the blocks where the lead binds: the two
+        # bind over about the same stretch, so it needs one round where it took three.
+        also = None if knots_only else lead.binding_steps(led[1])
+        followed = follower.solve(steps, z[0], knots_only, also)
+        if followed is None:
+            return None
+    return [led, followed, z] if lead is axes[0] else [followed, led, z]
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,8 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout', 'warm_up']
+__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout', 'lead_and_follower',
+           'warm_up']
 
 #: Steps between the knots of the action [steps of the planning model].
 KNOT_STEPS = 10
@@ -54,6 +55,12 @@ _BINDING = 1e-3
 #: trace that breaks the ties between flights of the same amplitude (with none, some of
 #: these programs ended short of the solver's full accuracy).
 _TIE_BREAK = 1e-12
+#: How close [1, relative] two axes' starts and amplitudes must be to one scaled by the other
+#: for one program to stand for both (:meth:`AxisProgram.scale_of`), and how far below the
+#: limit [1, relative] a flight's actions must keep for its scaled copy to be the other's
+#: least-effort flight (an active bound is within the solver's 1e-8 of the limit).
+_SCALE_TOLERANCE = 1e-12
+_OFF_LIMIT = 1e-6
 
 
 def knot_layout(steps: int, knot_steps: int = KNOT_STEPS) -> np.ndarray:
@@ -73,6 +80,18 @@ def interpolation(knots: np.ndarray) -> sp.csr_matrix:
                          shape=(steps, len(knots)))
 
 
+def lead_and_follower(first: 'AxisProgram', second: 'AxisProgram'
+                      ) -> tuple['AxisProgram', 'AxisProgram', float | None]:
+    """``(lead, follower, r)``: where one of the two programs is the other scaled by ``r``
+    (:meth:`AxisProgram.scale_of`), the larger one leads and ``r`` scales it to the
+    follower; else ``(first, second, None)``."""
+    r = first.scale_of(second)
+    if r is not None:
+        return first, second, r
+    r = second.scale_of(first)
+    return (second, first, r) if r is not None else (first, second, None)
+
+
 class AxisProgram:
     """One axis: ``x_{k+1} = a_k x_k + b u_k``, with ``a_k = a + u_z,k da`` (the vertical
     action's share; zero for z itself), from ``x0``; ``amplitude`` [rad] bounds
@@ -86,18 +105,46 @@ class AxisProgram:
         self.amplitude, self.limit, self.omega = amplitude, limit, omega
         self.knot_steps = knot_steps
 
-    def mirror_of(self, other: 'AxisProgram') -> float | None:
-        """1 where ``other`` is this same program, -1 where it is its mirror image (the start
-        negated: its solution is this one's negated), else None."""
-        same = (self.amplitude == other.amplitude and self.limit == other.limit
-                and self.omega == other.omega and self.knot_steps == other.knot_steps
-                and np.array_equal(self.a, other.a) and np.array_equal(self.da, other.da)
-                and np.array_equal(self.b, other.b))
-        if same and np.array_equal(self.x0, other.x0):
-            return 1.0
-        if same and np.array_equal(self.x0, -other.x0):
-            return -1.0
-        return None
+    def scale_of(self, other: 'AxisProgram') -> float | None:
+        """``r``, ``|r| <= 1``, where ``other`` is this program scaled by ``r``: the same
+        model, limit and knots, its start ``r x0`` and its amplitude ``|r|`` times this
+        one's (within :data:`_SCALE_TOLERANCE`), as for the two horizontal axes of a start
+        whose horizontal state lies along one line (from rest anywhere, or on the diagonal);
+        else None. ``-1`` is the mirror image.
+
+        Why it pays: ``other``'s flights are then ``r`` times this one's under a limit
+        ``1 / |r|`` times as wide. So it is feasible wherever this one is, its least
+        amplitude over its share is at most this one's, and its least-effort flight is
+        ``r`` times this one's wherever that keeps off the limit (:meth:`scaled_flight`):
+        one cone program instead of two."""
+        if other.amplitude is None or self.amplitude is None or not (
+                self.limit == other.limit and self.omega == other.omega
+                and self.knot_steps == other.knot_steps and np.array_equal(self.a, other.a)
+                and np.array_equal(self.da, other.da) and np.array_equal(self.b, other.b)):
+            return None
+        norm2 = float(self.x0 @ self.x0)
+        if norm2 == 0.0:
+            same = not other.x0.any() and other.amplitude == self.amplitude
+            return 1.0 if same else None
+        r = float(other.x0 @ self.x0) / norm2
+        tolerance = _SCALE_TOLERANCE * math.sqrt(norm2)
+        if abs(r) > 1.0 or np.max(np.abs(other.x0 - r * self.x0)) > tolerance or \
+                abs(other.amplitude - abs(r) * self.amplitude) > \
+                _SCALE_TOLERANCE * self.amplitude:
+            return None
+        return r
+
+    def scaled_flight(self, r: float, flight: tuple[np.ndarray, np.ndarray]
+                      ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The least-effort flight of the program this one scales by ``r``
+        (:meth:`scale_of`), from this one's ``flight`` (actions, states) of as many steps:
+        ``r`` times it, where that is the scaled program's own; None where it may not be
+        (``0 < |r| < 1`` and an action of ``flight`` at the limit, which binds this program
+        and not that one: solve it)."""
+        actions, states = flight
+        if 0.0 < abs(r) < 1.0 and np.max(np.abs(actions)) >= self.limit * (1.0 - _OFF_LIMIT):
+            return None
+        return r * actions, r * states
 
     def solve(self, steps: int, vertical: np.ndarray | None = None, knots_only: bool = False,
               also: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:

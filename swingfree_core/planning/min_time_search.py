@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..defaults import GRAVITY_M_S2
-from .min_time_axis import AxisProgram
+from .min_time_axis import AxisProgram, lead_and_follower
 
 __all__ = ['AXES', 'RelaxationExcess', 'least_steps', 'predicted_least', 'guess_steps',
            'stopping_time', 'GUESS_TIME_FACTOR', 'GUESS_HALF_PERIODS', 'MODEL_TRIES']
@@ -58,11 +58,13 @@ class RelaxationExcess:
     (<= 0: feasible; inf: z or an axis cannot reach rest in time). z first: its actions set
     the horizontal axes' pendulum. The axis that bound the last try is solved first, and
     where it is beyond its share the other is not solved (its excess is the lower bound
-    then); a mirror image (:meth:`AxisProgram.mirror_of`) is not solved again."""
+    then). Where one axis' program is the other's scaled (:meth:`AxisProgram.scale_of`),
+    only the larger is solved: the other's excess is at most its own."""
 
     def __init__(self, axes: list[AxisProgram]) -> None:
         self.axes = axes
-        self.horizontal = axes[:2] if axes[0].mirror_of(axes[1]) is None else axes[:1]
+        lead, _, r = lead_and_follower(*axes[:2])
+        self.horizontal = axes[:2] if r is None else [lead]
 
     def __call__(self, steps: int) -> float:
         z = self.axes[2].solve(steps)
