@@ -230,6 +230,8 @@ def test_a_scaled_copy_is_recognized_only_where_start_and_amplitude_scale_alike(
     flipped = axis(tuple(-r * np.array([-4.9, 0.4, 0.01, -0.02])), 7.0 * r, which=1)
     assert lead.scale_of(flipped) == pytest.approx(-r, rel=1e-14)
     assert lead.scale_of(axis((0.0,), 0.0, which=1)) == 0.0  # at the goal, no share
+    longer = np.nextafter(lead.x0, 2.0 * lead.x0)  # one rounding further out: the same
+    assert lead.scale_of(axis(tuple(longer), 7.0, which=1)) == 1.0
     for other in (axis((-3.2, 0.4 * r), 7.0 * r, which=1),  # not along the same line
                   axis((-3.2,), 7.0, which=1),  # an amplitude that does not scale
                   axis((-3.2,), 7.0 * r, knot_steps=5, which=1),

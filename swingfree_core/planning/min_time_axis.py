@@ -126,9 +126,10 @@ class AxisProgram:
         if norm2 == 0.0:
             same = not other.x0.any() and other.amplitude == self.amplitude
             return 1.0 if same else None
-        r = float(other.x0 @ self.x0) / norm2
+        # Clipped: two starts of one length give |r| = 1 to rounding, a mirror image or the same.
+        r = min(max(float(other.x0 @ self.x0) / norm2, -1.0), 1.0)
         tolerance = _SCALE_TOLERANCE * math.sqrt(norm2)
-        if abs(r) > 1.0 or np.max(np.abs(other.x0 - r * self.x0)) > tolerance or \
+        if np.max(np.abs(other.x0 - r * self.x0)) > tolerance or \
                 abs(other.amplitude - abs(r) * self.amplitude) > \
                 _SCALE_TOLERANCE * self.amplitude:
             return None
