@@ -17,7 +17,7 @@ import time
 from swingfree_core.dynamics.planning_models import make_planning_model
 from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning.min_time import Linearization, flown_peak, min_time_reference
-from swingfree_core.planning.min_time_axis import KNOT_STEPS
+from swingfree_core.planning.min_time_layout import KNOT_STEPS
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
 
 STARTS = {'(-2,-2,1)': make_state((-2, -2, 1)),

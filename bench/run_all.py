@@ -2,8 +2,9 @@
 
     python bench/run_all.py [--quick]
 
---quick shortens the long runs (recording 1 min, jitter 20 s, brute force 100 steps) for a
-smoke check; the figures in docs/benchmarks.md come from the full run.
+--quick shortens the long runs (recording 1 min, jitter 20 s, brute force 100 steps, each
+minimum-time plan timed once) for a smoke check; the figures in docs/benchmarks.md come from
+the full run.
 """
 
 import argparse
@@ -26,6 +27,7 @@ def main() -> None:
         [sys.executable, str(HERE / 'tick_messages.py'), '--n', '5000' if q else '20000'],
         [sys.executable, str(HERE / 'synthetic_log.py'), '--minutes', '1' if q else '10'],
         [sys.executable, str(HERE / 'recording.py'), '--minutes', '1' if q else '10'],
+        [sys.executable, str(HERE / 'min_time_cost.py'), '--repeats', '1' if q else '3'],
         [str(BIN / 'swingfree'), 'evaluate', '--experiment', 'table2', '--out',
          'out/bench/table2', '--json'],
     ]

@@ -13,12 +13,17 @@ from swingfree_core.dynamics.state import make_state
 from swingfree_core.planning import min_time, min_time_search
 from swingfree_core.planning.min_time import AXES, Linearization, _solve_all, min_time_reference
 from swingfree_core.planning.min_time_axis import (
-    JERK_WEIGHT,
     AxisProgram,
     _Program,
+    lead_and_follower,
+    warm_up,
+)
+from swingfree_core.planning.min_time_layout import (
+    JERK_WEIGHT,
+    TIE_BREAK,
     interpolation,
     knot_layout,
-    lead_and_follower,
+    layout,
 )
 from swingfree_core.planning.min_time_search import RelaxationExcess
 from swingfree_core.planning.settle import ACTION_SHARE, TerminalSettle
@@ -330,3 +335,33 @@ def test_from_rest_off_the_diagonal_the_reference_is_the_one_of_two_programs(
     assert one is not None and one.steps == two.steps
     np.testing.assert_allclose(one.actions, two.actions, atol=1e-4)
     np.testing.assert_allclose(one.states, two.states, atol=1e-4)
+
+
+@pytest.mark.parametrize('steps', [1, 2, 9, 10, 11, 37, 100, 283, 601])
+@pytest.mark.parametrize('knot_steps', [1, 3, 10])
+def test_the_objective_is_effort_and_jerk_of_the_interpolated_actions(steps, knot_steps):
+    """The banded objective against its definition: the upper triangle of ``T' F T`` over
+    the knot actions (``F``: effort plus the squared change of each step's action, from and
+    back to zero), nothing on the knot states; and the least-amplitude program's, a tie-break
+    of it with the amplitude free."""
+    shape = layout(steps, 4, knot_steps)
+    T = interpolation(shape.knots).toarray()
+    w = JERK_WEIGHT
+    F = (1 + 2 * w) * np.eye(steps) - w * (np.eye(steps, k=1) + np.eye(steps, k=-1))
+    expected = np.zeros((shape.nx + shape.nu,) * 2)
+    expected[shape.nx:, shape.nx:] = np.triu(T.T @ F @ T)
+    np.testing.assert_allclose(shape.P.toarray(), expected, rtol=1e-13, atol=1e-11)
+    least = shape.P_least.toarray()
+    assert least.shape == (shape.nx + shape.nu + 1,) * 2 and not least[-1].any()
+    np.testing.assert_allclose(least[:-1, :-1], TIE_BREAK * expected, rtol=1e-13, atol=1e-23)
+    assert shape.P.has_sorted_indices and shape.P.nnz <= 3 * shape.nu
+
+
+def test_after_the_warm_up_no_plan_lays_out_a_program():
+    layout.cache_clear()
+    warm_up(130)
+    misses = layout.cache_info().misses
+    z = axis((1.0,), None, which=2).solve(120)
+    assert axis((-1.0, 0.2), 8.0).solve(120, z[0]) is not None
+    assert axis((-1.0, 0.2), 8.0).least_amplitude(127, z[0]) < math.inf
+    assert layout.cache_info().misses == misses == 260 + 1  # and the warm-up's own (3, 2, 2)

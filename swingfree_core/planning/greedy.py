@@ -170,8 +170,8 @@ class GreedyPlanner:
         """Compile the per-step solvers (numba; cached on disk after the first time, about
         20 s) by choosing one budgeted action from a swinging state, on a fresh planner of the
         same value, grid and model, and build the settles' tables and compile their flight
-        (and the minimum-time approach's programs): a node calls this before it serves its
-        first plan. Returns the seconds."""
+        (and the minimum-time approach's programs, laid out for every length within its
+        reach): a node calls this before it serves its first plan. Returns the seconds."""
         started = time.monotonic()
         value = ValueFunction(self.value.psi[0]) if isinstance(self.value, PsiBatch) \
             else self.value
@@ -182,7 +182,7 @@ class GreedyPlanner:
             self.settle_run()  # the settles' LQR tables (the minimum-time one: 1.3 s at 12 s)
             tracked_flight.warm_up()  # a plan flies its settles compiled
             if self.settle.min_time_s > 0.0:
-                min_time_axis.warm_up()
+                min_time_axis.warm_up(round(self.settle.min_time_s / self.model.tau))
         return time.monotonic() - started
 
     def action_index_one(self, state) -> tuple[int, int, int]:

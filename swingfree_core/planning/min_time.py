@@ -48,7 +48,8 @@ import numpy as np
 from ..defaults import ACTION_LIMIT_M_S2
 from ..dynamics.protocol import Dynamics
 from .arrival import swing_amplitude_sq_one
-from .min_time_axis import KNOT_STEPS, AxisProgram, lead_and_follower
+from .min_time_axis import AxisProgram, lead_and_follower
+from .min_time_layout import KNOT_STEPS
 from .min_time_search import AXES, GUESS_HALF_PERIODS, RelaxationExcess, guess_steps, least_steps
 from .settle import linearize
 from .tracked_flight import compiled_kind, fly_tracked
@@ -72,7 +73,7 @@ RESHARE_AIM = 0.999
 #: asked of every step from the first on).
 _START_SHARE = 1.05
 #: A reference is planned this many steps longer than the least feasible, the freedom the
-#: jerk weight (:data:`.min_time_axis.JERK_WEIGHT`) needs to brake smoothly.
+#: jerk weight (:data:`.min_time_layout.JERK_WEIGHT`) needs to brake smoothly.
 SLACK_STEPS = 5
 #: How many numbers of steps from the least plus :data:`SLACK_STEPS` on the whole program
 #: is tried at, a step apart, before the plan gives up (the greedy approach flies).

@@ -1,16 +1,16 @@
 """One axis' cone program of the minimum-time approach (:mod:`.min_time`): the least-effort
 flight of a given number of steps to rest, within the action limit and a swing amplitude.
 
-Why knots: the actions are piecewise linear between knots :data:`KNOT_STEPS` steps apart
-(first-order hold), not free at every step, and the states between knots are affine in the
-knot before and the two knot actions: the program has about ``KNOT_STEPS`` times fewer
-variables and equality rows. The arrival still falls on any step (the first block is the
-short one). The amplitude is first asked at the knots only, then also at the steps between
-where the solution broke it, until none does (:meth:`AxisProgram.solve`). The cone
-programs are most of a plan's cost; with 10-step knots a plan from (-2,-2,1) under 10 deg
-took about a third of the time it took with free actions at every step, and arrived two
-steps (0.04 s) later (``docs/benchmarks.md``). A piecewise-linear action is also what a
-vehicle's attitude loop follows best.
+Why knots: the actions are piecewise linear between knots ``KNOT_STEPS`` steps apart
+(first-order hold, :mod:`.min_time_layout`), not free at every step, and the states between
+knots are affine in the knot before and the two knot actions: the program has about
+``KNOT_STEPS`` times fewer variables and equality rows. The arrival still falls on any step
+(the first block is the short one). The amplitude is first asked at the knots only, then
+also at the steps between where the solution broke it, until none does
+(:meth:`AxisProgram.solve`). The cone programs are most of a plan's cost; with 10-step
+knots a plan from (-2,-2,1) under 10 deg took about a third of the time it took with free
+actions at every step, and arrived two steps (0.04 s) later (``docs/benchmarks.md``). A
+piecewise-linear action is also what a vehicle's attitude loop follows best.
 
 One consequence: with free actions, a flight feasible in ``n`` steps is feasible in more
 (from rest, wait a step first); on a grid of knots laid from the end that is not exact, so
@@ -23,27 +23,17 @@ States of the axis relative to the goal: ``(p, v, eta, eta_dot)`` for a horizont
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass
 
 import clarabel
 import numba
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ['AxisProgram', 'KNOT_STEPS', 'JERK_WEIGHT', 'knot_layout', 'lead_and_follower',
-           'warm_up']
+from .min_time_layout import KNOT_STEPS, layout
 
-#: Steps between the knots of the action [steps of the planning model].
-KNOT_STEPS = 10
-#: The weight of the squared change of the action from one step to the next, against the
-#: squared action [1]. With it, and the reference's slack steps (:mod:`.min_time`), the
-#: reference brakes smoothly at its end instead of in a last jolt: over ten plans on the
-#: pendulum model (five starts, 6 and 10 deg) the largest residual swing fell from 0.56 to
-#: 0.33 deg, and the largest change of action within a step from 2.9 to 1.9 m/s^2, for 0.1 s
-#: more (``docs/method.md``).
-JERK_WEIGHT = 100.0
+__all__ = ['AxisProgram', 'lead_and_follower', 'warm_up']
+
 #: Rounds of asking the amplitude where the last solution broke it, before asking it at
 #: every step; and by how much [1] it may be broken (the solver's own tolerance).
 _CUT_ROUNDS = 6
@@ -51,33 +41,12 @@ _CUT_TOLERANCE = 1e-5
 #: How close to its bound [1] an axis' amplitude is where it binds (the steps the other
 #: horizontal axis asks from its first solve: their active stretches mostly coincide).
 _BINDING = 1e-3
-#: The weight of the effort against the amplitude [rad] in the least-amplitude program: a
-#: trace that breaks the ties between flights of the same amplitude (with none, some of
-#: these programs ended short of the solver's full accuracy).
-_TIE_BREAK = 1e-12
 #: How close [1, relative] two axes' starts and amplitudes must be to one scaled by the other
 #: for one program to stand for both (:meth:`AxisProgram.scale_of`), and how far below the
 #: limit [1, relative] a flight's actions must keep for its scaled copy to be the other's
 #: least-effort flight (an active bound is within the solver's 1e-8 of the limit).
 _SCALE_TOLERANCE = 1e-12
 _OFF_LIMIT = 1e-6
-
-
-def knot_layout(steps: int, knot_steps: int = KNOT_STEPS) -> np.ndarray:
-    """The knots' step indices ``t_0 = 0 < t_1 < ... < t_K = steps``: ``knot_steps`` apart
-    from the end, the first block the remainder (1 to ``knot_steps`` steps)."""
-    blocks = -(-steps // knot_steps)
-    return np.r_[0, steps - knot_steps * np.arange(blocks - 1, -1, -1)]
-
-
-def interpolation(knots: np.ndarray) -> sp.csr_matrix:
-    """The matrix (steps, K + 1) that takes the knot actions to every step's action."""
-    steps = int(knots[-1])
-    i = np.arange(steps)
-    j = np.searchsorted(knots, i, side='right') - 1
-    s = (i - knots[j]) / (knots[j + 1] - knots[j])
-    return sp.csr_matrix((np.r_[1.0 - s, s], (np.r_[i, i], np.r_[j, j + 1])),
-                         shape=(steps, len(knots)))
 
 
 def lead_and_follower(first: 'AxisProgram', second: 'AxisProgram'
@@ -212,11 +181,11 @@ class _Program:
     def __init__(self, axis: AxisProgram, steps: int, a: np.ndarray) -> None:
         self.axis, self.steps, self.a = axis, steps, a
         n = self.n = len(axis.x0)
-        layout = _layout(steps, n, axis.knot_steps)
-        self.knots, self.T, self.P = layout.knots, layout.T, layout.P
-        self.P_least = layout.P_least
-        self.nx, self.nu = layout.nx, layout.nu
-        self.x_cols, self.u_cols, self.known = layout.x_cols, layout.u_cols, layout.known
+        shape = layout(steps, n, axis.knot_steps)
+        self.knots, self.T, self.P = shape.knots, shape.T, shape.P
+        self.P_least = shape.P_least
+        self.nx, self.nu = shape.nx, shape.nu
+        self.x_cols, self.u_cols, self.known = shape.x_cols, shape.u_cols, shape.known
         knots, blocks = self.knots, len(self.knots) - 1
         self.maps = _block_maps(knots, a, axis.b)
         rows, cols, vals = [], [], []
@@ -315,55 +284,17 @@ def _solved(P, q, M, b, cones):
     return solution if solution.status == clarabel.SolverStatus.Solved else None
 
 
-@dataclass(frozen=True)
-class _Layout:
-    """What a program of ``steps`` steps shares with every other of as many steps and as
-    many states, whatever its start and transitions."""
-
-    knots: np.ndarray
-    nx: int  # the unknown knot states (knots 1..K), then the nu knot actions (0..K)
-    nu: int
-    x_cols: np.ndarray  # per step, the columns of its block's first knot state
-    u_cols: np.ndarray  # per step, the columns of its block's two knot actions
-    known: np.ndarray  # per step, whether its block starts at x0 (no state columns)
-    T: sp.csr_matrix  # knot actions to every step's action
-    P: sp.csc_matrix  # the objective's upper triangle
-    P_least: sp.csc_matrix  # the least-amplitude program's: P as a tie-break, then a zero
-
-
-@functools.lru_cache(maxsize=1024)
-def _layout(steps: int, n: int, knot_steps: int) -> _Layout:
-    """The layout of a program of ``steps`` steps and ``n`` states, made once: a search
-    probes the same numbers of steps from plan to plan, and building the objective took
-    about a third of a plan's program time."""
-    knots = knot_layout(steps, knot_steps)
-    blocks = len(knots) - 1
-    nx, nu = n * blocks, blocks + 1
-    # Per step k, the columns its map takes: the block's first knot state (none for the
-    # first block: x0 is known) and its two knot actions.
-    block = np.searchsorted(knots, np.arange(steps), side='right') - 1
-    x_cols = n * (block - 1)[:, None] + np.arange(n)
-    u_cols = nx + np.c_[block, block + 1]
-    # Effort plus JERK_WEIGHT times the squared change of every step's action from the
-    # last (from and back to zero at either end), on the knots: upper triangle.
-    w = JERK_WEIGHT
-    fine = sp.diags([np.full(steps, 1.0 + 2.0 * w), np.full(steps - 1, -w),
-                     np.full(steps - 1, -w)], [0, 1, -1])
-    T = interpolation(knots)
-    P = sp.triu(sp.block_diag([sp.csc_matrix((nx, nx)), T.T @ fine @ T])).tocsc()
-    known = block == 0
-    # The amplitude is the least-amplitude program's last variable; its objective is linear.
-    P_least = sp.block_diag([_TIE_BREAK * P, sp.csc_matrix((1, 1))], format='csc')
-    for array in (knots, x_cols, u_cols, known, T.data, P.data, P_least.data):
-        array.flags.writeable = False
-    return _Layout(knots, nx, nu, x_cols, u_cols, known, T, P, P_least)
-
-
-def warm_up() -> None:
+def warm_up(longest: int = 0) -> None:
     """Compile the block maps (numba; cached on disk after the first time), so that a node's
-    first plan does not wait for the compiler. The knots come from a program's own layout:
-    they are read-only there, which numba compiles for apart."""
-    _block_maps(_layout(3, 2, 2).knots, np.tile(np.eye(2), (3, 1, 1)), np.ones(2))
+    first plan does not wait for the compiler; and lay out the programs of every number of
+    steps up to ``longest`` (z's two states and a horizontal axis' four), so that no plan
+    does: a plan at new numbers of steps laid out about ten, 10-15 ms. The 1200 layouts of
+    12 s at 50 Hz take 1.7 s and 31 MB (``docs/benchmarks.md``). The knots come from a
+    program's own layout: they are read-only there, which numba compiles for apart."""
+    _block_maps(layout(3, 2, 2).knots, np.tile(np.eye(2), (3, 1, 1)), np.ones(2))
+    for steps in range(1, longest + 1):
+        for n in (2, 4):
+            layout(steps, n, KNOT_STEPS)
 
 
 def _block_maps(knots: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
