@@ -1,10 +1,11 @@
 """What a plan with the minimum-time approach (``params/planner_min_time.yaml``: the coupled
 preset with ``min_time_s: 12``) costs over many starts: seven named ones ((4.6,4.9,4.8) off
 the diagonal, (-2,-2,1), (-20,-20,15) and four others) and 13 drawn in [-5,5]^3 (seed 1),
-on both planning models under 6, 10 and 15 deg. Each plan is timed ``--repeats`` times,
-its cone programs solved anew each time; per planning model and budget the median and the
-largest of the plans' medians [ms], and how many are beyond the planning target's 50 ms;
-then the slowest plans.
+on both planning models under 6, 10 and 15 deg. Each plan is timed ``--repeats`` times, its
+cone programs solved anew each time, after the planner's warm-up as a node's (every
+length's program laid out, ``bench/min_time_layout.py``); per planning model and budget the
+median and the largest of the plans' medians [ms], and how many are beyond the planning
+target's 50 ms; then the slowest plans.
 
 ``--two-programs``: each plan is also timed, interleaved with it, as it was planned before
 one program stood for both horizontal axes of a start along one line (two programs but for
