@@ -11,7 +11,7 @@ import pytest
 from swingfree_core.dynamics.estimation import MocapStateEstimator, StateUnavailable
 from swingfree_core.dynamics.state import load_offset, make_state
 from swingfree_core.flight.geofence import Geofence, PlanningError
-from swingfree_core.flight.plan import Setpoint, plan_flight
+from swingfree_core.flight.plan import FlightPlan, Setpoint, plan_flight
 from swingfree_core.flight.step_limit import StepLimit
 from swingfree_core.flight.supervisor import FlightSupervisor
 from swingfree_core.planning.arrival import ArrivalRule
@@ -135,6 +135,23 @@ def test_supervisor_holds_flies_preempts_and_arrives():
     sup.refuse(101.0, 'goal frame wrong')
     (refused,) = sup.pop_events()
     assert refused.refused and sup.state == 'arrived'
+
+
+def test_each_report_of_a_plan_says_how_long_it_took_to_plan():
+    plan = make_plan()
+    assert 0.0 < plan.planning_s < 10.0
+    sup = FlightSupervisor()
+    sup.set_hold_if_unset(START[:3])
+    assert 'planning_ms' not in sup.status(0.0).to_dict()  # no plan yet
+    sup.start(plan, t0=1.0, now=1.0)
+    (flying,) = sup.pop_events()
+    assert flying.to_dict()['planning_ms'] == round(1e3 * plan.planning_s, 2)
+    assert sup.status(2.0, heartbeat=True).to_dict()['planning_ms'] == \
+        flying.to_dict()['planning_ms']
+    # A plan made otherwise (not by plan_flight) has no planning time to report.
+    made = FlightPlan(plan.goal, plan.states, plan.actions, plan.tau, plan.reached)
+    sup.start(made, t0=3.0, now=3.0)
+    assert all('planning_ms' not in e.to_dict() for e in sup.pop_events()[1:])
 
 
 def test_a_plan_handed_over_ahead_takes_over_at_its_time_zero():

@@ -94,6 +94,7 @@ def test_a_planned_flight_arrives_on_time_at_50_hz(system):
     assert probe.spin_until(lambda: probe.last_status(state='arrived') is not None, 20.0)
     arrived = probe.last_status(state='arrived')
     flying = probe.last_status(state='flying', plan_id=arrived['plan_id'])
+    assert 0.0 < flying['planning_ms'] < 1e3 and arrived['planning_ms'] == flying['planning_ms']
     # The flight lasts as long as the plan, whatever the ticks did: the arrival is told by
     # the first tick at or past the plan's end (its setpoint has the same stamp), however
     # late that tick came on a busy machine, and the tick before it was still short of it.

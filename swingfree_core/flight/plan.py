@@ -8,6 +8,7 @@ World frame ENU, metres, seconds, radians.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,8 @@ class FlightPlan:
     reached : whether the plan meets the arrival rule at its end
     reference : the minimum-time reference the plan follows (relative to the goal), or None;
         the closed loop flies the same one
+    planning_s : how long the planner took to make it [s, wall clock] (:func:`plan_flight`;
+        NaN for a plan made otherwise)
     """
 
     goal: np.ndarray
@@ -56,6 +59,7 @@ class FlightPlan:
     tau: float
     reached: bool
     reference: MinTimeReference | None = None
+    planning_s: float = math.nan
 
     @property
     def duration(self) -> float:
@@ -132,13 +136,16 @@ def plan_flight(planner: GreedyPlanner, start: np.ndarray, goal, max_duration: f
             raise PlanningError(f'start {start[P].tolist()} is outside the geofence')
     relative = start.copy()
     relative[P] -= goal
+    started = time.perf_counter()
     result = rollout(planner, planner.model, relative[None], max_duration, arrival)
+    planning_s = time.perf_counter() - started
     states, actions = result.trajectory(0)
     states = states.copy()
     states[:, P] += goal
     plan = FlightPlan(goal=goal, states=states, actions=actions.copy(), tau=result.tau,
                       reached=bool(result.reached[0]),
-                      reference=result.references[0] if result.references else None)
+                      reference=result.references[0] if result.references else None,
+                      planning_s=planning_s)
     if not plan.reached:
         left = np.linalg.norm(states[-1, P] - goal)
         raise PlanningError(f'cannot arrive within max_duration {max_duration:g} s '

@@ -10,6 +10,8 @@ Times are seconds on the node's clock; positions world frame [m].
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..dynamics.state import P
@@ -44,7 +46,8 @@ class FlightSupervisor:
         self._events.append(self.status(now, reason))
 
     def status(self, now: float, reason: str | None = None, **fields) -> StatusEvent:
-        """The current state as an event, with the active plan's time zero, length and goal."""
+        """The current state as an event, with the active plan's time zero, length and goal,
+        and how long it took to plan (``planning_ms``, where known)."""
         event = StatusEvent(self.state, self.plan_id, self.reason if reason is None else reason,
                             now, **fields)
         if self.execution:
@@ -53,6 +56,8 @@ class FlightSupervisor:
             event.plan_start = round(self.plan_start, 6)
             event.plan_duration = round(self.plan.duration, 3)
             event.goal = [round(float(x), 4) for x in self.plan.goal]
+            if math.isfinite(self.plan.planning_s):
+                event.details.setdefault('planning_ms', round(1e3 * self.plan.planning_s, 2))
         return event
 
     def pop_events(self) -> list[StatusEvent]:
