@@ -363,5 +363,8 @@ def test_after_the_warm_up_no_plan_lays_out_a_program():
     misses = layout.cache_info().misses
     z = axis((1.0,), None, which=2).solve(120)
     assert axis((-1.0, 0.2), 8.0).solve(120, z[0]) is not None
+    z = axis((1.0,), None, which=2).solve(127)
     assert axis((-1.0, 0.2), 8.0).least_amplitude(127, z[0]) < math.inf
+    with pytest.raises(ValueError, match='127 vertical actions for a program of 120 steps'):
+        axis((-1.0, 0.2), 8.0).least_amplitude(120, z[0])
     assert layout.cache_info().misses == misses == 260 + 1  # and the warm-up's own (3, 2, 2)

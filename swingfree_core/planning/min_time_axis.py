@@ -170,6 +170,8 @@ class AxisProgram:
         """The program of ``steps`` steps under the vertical actions ``vertical`` (None:
         hover), which scale the pendulum's stiffness step by step."""
         uz = np.zeros(steps) if vertical is None else np.asarray(vertical, float)
+        if uz.shape != (steps,):
+            raise ValueError(f'{len(uz)} vertical actions for a program of {steps} steps')
         return _Program(self, steps, self.a[None] + uz[:, None, None] * self.da[None])
 
 
