@@ -42,9 +42,13 @@ def knot_layout(steps: int, knot_steps: int = KNOT_STEPS) -> np.ndarray:
 def interpolation(knots: np.ndarray) -> sp.csr_matrix:
     """The matrix (steps, K + 1) that takes the knot actions to every step's action: step
     ``i`` of block ``j`` is ``(1 - s) u_j + s u_{j+1}``, ``s`` its share of the block."""
-    block, share = _blocks(knots)
+    return _interpolation(*_blocks(knots), len(knots))
+
+
+def _interpolation(block: np.ndarray, share: np.ndarray, nu: int) -> sp.csr_matrix:
+    """:func:`interpolation` of the steps' blocks and shares (:func:`_blocks`), ``nu`` knots."""
     return sp.csr_matrix((np.c_[1.0 - share, share].ravel(), np.c_[block, block + 1].ravel(),
-                          np.arange(0, 2 * len(block) + 1, 2)), shape=(len(block), len(knots)))
+                          np.arange(0, 2 * len(block) + 1, 2)), shape=(len(block), nu))
 
 
 def _blocks(knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -82,11 +86,11 @@ def layout(steps: int, n: int, knot_steps: int) -> Layout:
     nx, nu = n * blocks, blocks + 1
     # Per step k, the columns its map takes: the block's first knot state (none for the
     # first block: x0 is known) and its two knot actions.
-    block, _ = _blocks(knots)
+    block, share = _blocks(knots)
     x_cols = n * (block - 1)[:, None] + np.arange(n)
     u_cols = nx + np.c_[block, block + 1]
-    T = interpolation(knots)
-    P = _objective(knots, nx)
+    T = _interpolation(block, share, nu)
+    P = _objective(block, share, nu, nx)
     known = block == 0
     # The amplitude is the least-amplitude program's last variable; its objective is linear.
     P_least = sp.csc_matrix((TIE_BREAK * P.data, P.indices, np.r_[P.indptr, P.indptr[-1]]),
@@ -96,15 +100,15 @@ def layout(steps: int, n: int, knot_steps: int) -> Layout:
     return Layout(knots, nx, nu, x_cols, u_cols, known, T, P, P_least)
 
 
-def _objective(knots: np.ndarray, nx: int) -> sp.csc_matrix:
-    """The objective's upper triangle over ``(knot states, knot actions)``: effort plus
-    :data:`JERK_WEIGHT` times the squared change of every step's action from the last (from
-    and back to zero at either end), ``T' F T`` for the interpolation ``T``
-    (:func:`interpolation`) and ``F`` tridiagonal (``1 + 2 w`` on the diagonal, ``-w``
-    beside it); the knot states cost nothing. Steps touch neighbouring knots only, so it
+def _objective(block: np.ndarray, share: np.ndarray, nu: int, nx: int) -> sp.csc_matrix:
+    """The objective's upper triangle over ``(nx knot states, nu knot actions)``, from the
+    steps' blocks and shares (:func:`_blocks`): effort plus :data:`JERK_WEIGHT` times the
+    squared change of every step's action from the last (from and back to zero at either
+    end), ``T' F T`` for the interpolation ``T`` (:func:`interpolation`) and ``F``
+    tridiagonal (``1 + 2 w`` on the diagonal, ``-w`` beside it); the knot states cost
+    nothing. Steps touch neighbouring knots only, so it
     is a band: ``band[c, d]`` is the entry ``(c - d, c)``, ``d`` = 0, 1, 2."""
-    w, nu = JERK_WEIGHT, len(knots)
-    block, share = _blocks(knots)
+    w = JERK_WEIGHT
     columns = np.c_[block, block + 1]  # (steps, 2): each step's two knot actions
     weights = np.c_[1.0 - share, share]
     # (1 + 2w) t_k t_k' for every step, -w (t_k t_{k+1}' + t_{k+1} t_k') for neighbours;
